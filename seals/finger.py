@@ -14,44 +14,27 @@ through the cushion footprint and the leakage gap.
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
 from numba import njit
-
-#: index of the outputs written by :func:`finger_seal_response`
-FINGER_GAP = 0  #: leakage gap height [m] (>= 0)
-FINGER_IMMERSION = 1  #: water height above the finger tips [m] (>= 0)
-FINGER_X_FWD = 2  #: effective forward end of the cushion footprint [m]
-FINGER_N_OUT = 3
-
-#: index of the packed parameters
-FP_X_EDGE = 0
-FP_COT_ANGLE = 1
-FP_N = 2
-
-
-def finger_seal_params(x_edge_m: float, finger_angle_deg: float) -> np.ndarray:
-    """Pack the finger seal's parameters for :func:`finger_seal_response`."""
-    p = np.zeros(FP_N)
-    p[FP_X_EDGE] = x_edge_m
-    p[FP_COT_ANGLE] = 1.0 / math.tan(math.radians(finger_angle_deg))
-    return p
 
 
 @njit(cache=True, error_model="numpy")
-def finger_seal_response(fp: np.ndarray, edge_above_water_m: float, out: np.ndarray) -> None:
-    """Gap, immersion and effective cushion end of the bow finger seal.
+def finger_seal(x_edge_m: float, cot_angle: float, edge_height_m: float, z3_m: float, z5_rad: float,
+                zeta_m: float) -> tuple[float, float, float]:
+    """Gap, immersion and effective forward end of the cushion at the bow finger seal.
 
     Parameters
     ----------
-    fp : packed parameters from :func:`finger_seal_params`.
-    edge_above_water_m : height of the finger tips above the local water surface [m]
-        (negative when the tips are immersed).
-    out : array of length ``FINGER_N_OUT``, overwritten.
+    x_edge_m : x of the finger tips (the cushion's forward end at rest) [m].
+    cot_angle : cotangent of the finger angle τ.
+    edge_height_m : height of the tips above the design waterline [m].
+    z3_m, z5_rad : heave [m] and trim [rad, bow down +] of the craft from the design waterline.
+    zeta_m : water elevation at the tips [m].
+
+    Returns
+    -------
+    (gap [m] >= 0, immersion of the tips [m] >= 0, forward end of the cushion footprint [m]).
     """
-    gap = max(edge_above_water_m, 0.0)
-    immersion = max(-edge_above_water_m, 0.0)
-    out[FINGER_GAP] = gap
-    out[FINGER_IMMERSION] = immersion
-    out[FINGER_X_FWD] = fp[FP_X_EDGE] + immersion * fp[FP_COT_ANGLE]
+    edge_above_water = edge_height_m + z3_m - x_edge_m * z5_rad - zeta_m
+    gap = max(edge_above_water, 0.0)
+    immersion = max(-edge_above_water, 0.0)
+    return gap, immersion, x_edge_m + immersion * cot_angle

@@ -159,6 +159,37 @@ class Fan(_Strict):
         return [self.q0_m3_s, self.q0_m3_s - self.dq_dp_m3_s_pa * self.p0_pa], [self.p0_pa, 0.0]
 
 
+class VentValve(_Strict):
+    """A ride-control vent valve on the cushion (:mod:`ses_sim.subsystems.vent_valves`)."""
+
+    name: str = "vent valve"
+    x_m: float = Field(description="station of the valve, x forward from the CG")
+    max_area_m2: PositiveFloat = Field(description="fully open effective area")
+    bias_area_m2: NonNegativeFloat = Field(description="opening at rest with ride control on")
+    c_d: Annotated[float, Field(gt=0, le=1.0)] = 0.61
+    pressure_gain_m2_pa: NonNegativeFloat = Field(0.0, description="opening per Pa of cushion pressure fluctuation")
+    acceleration_gain_m2_s2_m: NonNegativeFloat = Field(
+        0.0, description="opening per m/s² of upward acceleration at the valve")
+    washout_time_s: PositiveFloat = Field(2.0, description="time constant of the pressure washout filter")
+    acceleration_filter_s: PositiveFloat = Field(0.05, description="time constant of the acceleration low-pass")
+    actuator_time_s: PositiveFloat = Field(0.05, description="first-order actuator time constant")
+    rate_limit_m2_s: PositiveFloat = Field(2.0, description="largest rate of change of the area")
+
+    @model_validator(mode="after")
+    def _bias_within_range(self) -> "VentValve":
+        if self.bias_area_m2 > self.max_area_m2:
+            raise ValueError(f"bias_area_m2: {self.bias_area_m2} exceeds max_area_m2 {self.max_area_m2}: "
+                             "the bias opening must lie within the valve's range")
+        return self
+
+
+class RideControl(_Strict):
+    """Ride control: vent valves; off, they are held shut."""
+
+    enabled: bool = False
+    valves: list[VentValve] = Field(default_factory=list)
+
+
 class Operation(_Strict):
     speed_kn: NonNegativeFloat = 0.0
 
@@ -177,6 +208,7 @@ class Vessel(_Strict):
     bow_seal: BowSeal
     stern_seal: SternSeal
     fans: list[Fan] = Field(default_factory=list)
+    ride_control: RideControl = RideControl()
     operation: Operation = Operation()
     source_path: str | None = Field(None, exclude=True)
 
@@ -194,6 +226,10 @@ class Vessel(_Strict):
             raise ValueError("cushion.beam_m: exceeds the clear space between the hulls (hull.spacing_m - hull.beam_m)")
         if c.wet_deck_height_m <= max(self.bow_seal.edge_height_m, self.stern_seal.edge_height_m):
             raise ValueError("cushion.wet_deck_height_m: must be above the seal edges")
+        for i, valve in enumerate(self.ride_control.valves):
+            if not c.x_aft_m < valve.x_m < c.x_fwd_m:
+                raise ValueError(f"ride_control.valves.{i}.x_m: {valve.x_m} m is outside the cushion "
+                                 f"({c.x_aft_m} .. {c.x_fwd_m} m): put the valve on the cushion's wet deck")
         return self
 
     @property

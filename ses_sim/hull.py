@@ -21,11 +21,11 @@ import xarray as xr
 from hydro.dataset import load_hydro
 from hydro.kernels import retardation_kernels
 
-from . import rhs
 from .config import Vessel
 from .equilibrium import Equilibrium
 from .errors import HydroDataError
-from .model import CraftModel, rigid_body_mass_matrix
+from .model import CraftModel
+from .subsystems.rigid_body import rigid_body_mass_matrix
 from .waves import WaveComponents
 
 DOFS = ("Heave", "Pitch")
@@ -175,8 +175,9 @@ def attach_hydrodynamics(
     """
     from hydro.forward_speed import apply_forward_speed
 
-    no_kernel = np.zeros((1, rhs.N_DOF, rhs.N_DOF))
-    no_state_space = np.zeros((rhs.N_DOF, rhs.N_DOF))
+    n_dof = len(DOFS)
+    no_kernel = np.zeros((1, n_dof, n_dof))
+    no_state_space = np.zeros((n_dof, n_dof))
     if hydro is None:
         return model, no_kernel, no_state_space, None
     speed = model.vessel.speed_m_s
@@ -184,7 +185,7 @@ def attach_hydrodynamics(
         data = apply_forward_speed(hydro.data, speed) if speed > 0.0 else hydro.data
     except ValueError as err:
         raise HydroDataError(f"hydro.file: {hydro.source}: {str(err).splitlines()[0]}") from None
-    zeros = np.zeros((rhs.N_DOF, rhs.N_DOF))
+    zeros = np.zeros((n_dof, n_dof))
     b_inf = _pairs(data["damping_inf"]) if "damping_inf" in data else zeros
     c_inf = _pairs(data["stiffness_inf"]) if "stiffness_inf" in data else zeros
     kernel, state_space = no_kernel, no_state_space
@@ -193,13 +194,13 @@ def attach_hydrodynamics(
     elif memory:
         state_space = radiation_system_matrix(data, model.vessel.hydro.state_space_tolerance)
     mass = rigid_body_mass_matrix(model.vessel) + _pairs(data["added_mass_inf"])
-    packed = model.with_params(
-        minv=np.linalg.inv(mass).ravel(),
-        c_hull=hydro.matrix("hydrostatic_stiffness").ravel(),
-        k0=kernel[0].ravel(),
-        b_inf=b_inf.ravel(),
-        c_inf=c_inf.ravel(),
-    )
+    packed = model.with_params({
+        "rigid_body.minv": np.linalg.inv(mass).ravel(),
+        "hydrostatics.stiffness": hydro.matrix("hydrostatic_stiffness").ravel(),
+        "radiation.k0": kernel[0].ravel(),
+        "radiation.b_inf": b_inf.ravel(),
+        "radiation.c_inf": c_inf.ravel(),
+    })
     excitation = excitation_at(data, sea.omega) if sea.n_components else None
     return packed, kernel, state_space, excitation
 

@@ -3,7 +3,7 @@
 The radiation memory ``∫₀ᵗ K(t−τ) η̇(τ) dτ`` is a trapezoid sum over the velocity
 history stored at the step points, re-evaluated at every stage time ``t_n + c·dt``
 (c = 0, ½, 1) with the kernel sampled at half steps, and closed at the stage's own
-velocity (``h_mem`` in :func:`ses_sim.rhs.evaluate`). That makes the memory term
+velocity (``h_mem`` of the radiation subsystem, :mod:`ses_sim.subsystems.radiation`). That makes the memory term
 second order in dt; a sum frozen at ``t_n`` for all four stages would be first order.
 
 With a state-space realisation of the radiation instead, the kernel passed is a
@@ -16,20 +16,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .rhs import N_OUT, N_SCRATCH, O_V_CUSHION, P_V_CUSHION_MIN, evaluate
-
-# the cached machine code of integrate_steps inlines evaluate: see the note on numba's
-# cache in rhs.py before changing a layout constant
-
+# Status codes of integrate_steps; the limits of the layout follow STATUS_FIRST_LIMIT
+# (their messages: ses_sim.assembly.Layout.status_messages).
 STATUS_OK = 0
 STATUS_NOT_FINITE = 1
-STATUS_WET_DECK = 2
-STATUS_MOTION_LIMIT = 3
-STATUS_MESSAGES = {
-    STATUS_NOT_FINITE: "the state became NaN or infinite",
-    STATUS_WET_DECK: "the cushion volume collapsed (wet-deck contact with the water)",
-    STATUS_MOTION_LIMIT: "the motions left the physical range (|heave| > 20 m or |pitch| > 0.5 rad)",
-}
+STATUS_FIRST_LIMIT = 2
 
 
 @njit(cache=True, error_model="numpy")
@@ -73,7 +64,6 @@ def memory_history_sum(kernel_half: np.ndarray, velocity: np.ndarray, n: int, q:
                 out[i] -= 0.5 * dt * kernel_half[2 * (n - j_first) + q, i, k] * velocity[j_first, k]
 
 
-@njit(cache=True, error_model="numpy")
 def integrate_steps(
     y: np.ndarray,
     n_first: int,
@@ -84,12 +74,15 @@ def integrate_steps(
     velocity: np.ndarray,
     radiation_ss: np.ndarray,
     P: np.ndarray,
-    fans: np.ndarray,
     log_every: int,
     log_out: np.ndarray,
     log_end: bool,
 ) -> tuple[int, int, int]:
     """Advance ``y`` in place from step ``n_first`` to ``n_last`` (exclusive).
+
+    This is the source of the loop, not a compiled function: :mod:`ses_sim.assembly`
+    compiles it into the generated module of each layout, beside that layout's
+    ``evaluate``, ``store_velocity`` and ``check_limits`` (which it calls by name).
 
     Parameters
     ----------
@@ -97,7 +90,8 @@ def integrate_steps(
     waves : wave table rows at half steps, row ``2n + q`` at ``t_n + q dt/2``.
     kernel_half : kernel at half-step lags (shape (1, n_dof, n_dof) of zeros: no memory).
     velocity : velocity history (rows up to ``n_first`` filled; this call fills more).
-    radiation_ss : state-space radiation system matrix (see :func:`ses_sim.rhs.evaluate`).
+    radiation_ss : state-space radiation system matrix (the radiation subsystem).
+    P : packed parameters of the layout.
     log_every : log the output row at the start of every ``log_every``-th step.
     log_out : rows for the logged samples of this call.
     log_end : also log step ``n_last`` (true for the last call of a run; otherwise
@@ -105,7 +99,9 @@ def integrate_steps(
 
     Returns
     -------
-    (status, steps done, samples logged).
+    (status, steps done, samples logged); a status other than ``STATUS_OK`` stops
+    the run: a state that is not finite, or a limit of the layout left at the step
+    start (the offending row is logged).
     """
     n_dof = velocity.shape[1]
     n_state = y.shape[0]
@@ -114,45 +110,41 @@ def integrate_steps(
     k3 = np.empty(n_state)
     k4 = np.empty(n_state)
     ys = np.empty(n_state)
-    o = np.empty(N_OUT)
-    scratch = np.zeros(N_SCRATCH)
+    o = np.empty(log_out.shape[1])
     s0 = np.empty(n_dof)
     s_half = np.empty(n_dof)
     s1 = np.empty(n_dof)
     n_logged = 0
     # the q = 0 history sum ends at velocity[n]: make it the state's own
-    velocity[n_first, 0] = y[2]
-    velocity[n_first, 1] = y[3]
+    store_velocity(y, velocity, n_first)
     for n in range(n_first, n_last + 1):
         if n == n_last and not log_end:
             break
         memory_history_sum(kernel_half, velocity, n, 0, dt, s0)
-        evaluate(y, waves[2 * n], s0, 0.0, radiation_ss, P, fans, scratch, k1, o)
+        evaluate(y, waves[2 * n], s0, 0.0, radiation_ss, P, k1, o)
         if n % log_every == 0:
             log_out[n_logged, :] = o
             n_logged += 1
-        if o[O_V_CUSHION] <= P[P_V_CUSHION_MIN]:
-            return STATUS_WET_DECK, n - n_first, n_logged
+        status = check_limits(o, P)
+        if status != STATUS_OK:
+            return status, n - n_first, n_logged
         if n == n_last:
             break
         memory_history_sum(kernel_half, velocity, n, 1, dt, s_half)
         memory_history_sum(kernel_half, velocity, n, 2, dt, s1)
         for i in range(n_state):
             ys[i] = y[i] + 0.5 * dt * k1[i]
-        evaluate(ys, waves[2 * n + 1], s_half, 0.25 * dt, radiation_ss, P, fans, scratch, k2, o)
+        evaluate(ys, waves[2 * n + 1], s_half, 0.25 * dt, radiation_ss, P, k2, o)
         for i in range(n_state):
             ys[i] = y[i] + 0.5 * dt * k2[i]
-        evaluate(ys, waves[2 * n + 1], s_half, 0.25 * dt, radiation_ss, P, fans, scratch, k3, o)
+        evaluate(ys, waves[2 * n + 1], s_half, 0.25 * dt, radiation_ss, P, k3, o)
         for i in range(n_state):
             ys[i] = y[i] + dt * k3[i]
-        evaluate(ys, waves[2 * n + 2], s1, 0.5 * dt, radiation_ss, P, fans, scratch, k4, o)
+        evaluate(ys, waves[2 * n + 2], s1, 0.5 * dt, radiation_ss, P, k4, o)
         for i in range(n_state):
             y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        velocity[n + 1, 0] = y[2]
-        velocity[n + 1, 1] = y[3]
+        store_velocity(y, velocity, n + 1)
         for i in range(n_state):
             if not np.isfinite(y[i]):
                 return STATUS_NOT_FINITE, n + 1 - n_first, n_logged
-        if abs(y[0]) > 20.0 or abs(y[1]) > 0.5:
-            return STATUS_MOTION_LIMIT, n + 1 - n_first, n_logged
     return STATUS_OK, n_last - n_first, n_logged

@@ -3,12 +3,13 @@
 A run log has four groups (few, because the cost per MCAP message dominates):
 
 ``scalars`` (topic ``/ses/scalars``, every logged sample)
-    All per-sample channels of :data:`ses_sim.rhs.CHANNELS` in one
-    ``Float64MultiArray``. The channel metadata has ``names`` and ``units`` and, for
-    plotting, ``subsystems`` (comma-separated, aligned with the names: which panel a
-    channel belongs to, see :data:`SUBSYSTEMS`; :func:`ses_sim.mcap_log.read_log`
-    gives it as each variable's ``attrs["subsystem"]``) and ``long_names`` (a JSON
-    list).
+    All per-sample channels the craft's subsystems declare
+    (:attr:`ses_sim.assembly.Layout.channels`) in one ``Float64MultiArray``. The
+    channel metadata has ``names`` and ``units`` and, for plotting, ``subsystems``
+    (comma-separated, aligned with the names: the plot panel each channel declares;
+    :func:`ses_sim.mcap_log.read_log` gives it as each variable's
+    ``attrs["subsystem"]``), ``long_names`` (a JSON list) and ``panel_titles`` (a
+    JSON object, panel -> title).
 ``hull_pose`` (``/ses/hull_pose``, every logged sample)
     ``foxglove.FrameTransform`` from frame ``hull`` to frame ``world``: translation
     ``(0, 0, η3)`` and a rotation about +y by +η5 (pitch bow down positive is
@@ -36,11 +37,12 @@ import os
 import time
 from dataclasses import dataclass
 from types import TracebackType
+from typing import Sequence
 
 import numpy as np
 
-from . import rhs
 from .mcap_log import LogWriter
+from .subsystem import Channel
 
 __all__ = [
     "BAG_POINTS",
@@ -53,8 +55,7 @@ __all__ = [
     "SCALARS",
     "SEAL_SHAPE",
     "SEAL_SHAPE_NAMES",
-    "SUBSYSTEMS",
-    "SUBSYSTEM_PANELS",
+    "PANEL_TITLES",
     "SealGeometry",
     "hull_pose",
     "log_groups",
@@ -68,38 +69,23 @@ DIAGNOSTICS = "diagnostics"
 #: (parent, child) frame ids of the hull pose.
 HULL_FRAMES = ("world", "hull")
 
-#: The subsystems, in display order: name -> (plot panel title, channels of
-#: :data:`ses_sim.rhs.CHANNELS`). One panel a subsystem, each with one kind of
-#: quantity (one unit or a few related ones), so that a panel's curves share an axis:
-#: the heave forces [N] apart from the pitch moments [N m], the motions apart from
-#: their rates. The single source of the grouping: the log's ``subsystems``
-#: metadata is :data:`SUBSYSTEMS`, and :mod:`ses_sim.replay` titles its panels here.
-SUBSYSTEM_PANELS: dict[str, tuple[str, tuple[str, ...]]] = {
-    "motions": ("motions (pitch bow down +)", ("heave", "pitch")),
-    "velocities": ("velocities (pitch bow down +)", ("heave_velocity", "pitch_rate")),
-    "accelerations": ("accelerations", ("heave_acceleration", "pitch_acceleration", "acc_bow",
-                                        "acc_cg", "acc_stern")),
-    "pressures": ("cushion and bag pressure", ("p_cushion", "p_bag")),
-    "air": ("air volumes, masses, footprint", ("v_cushion", "v_bag", "air_mass_cushion",
-                                               "air_mass_bag", "cushion_area", "cushion_x_centroid")),
-    "waves": ("incident waves", ("wave_cg", "wave_bow_seal", "wave_stern_seal")),
-    "seals": ("seal gaps and contact", ("gap_bow", "gap_stern", "bow_immersion",
-                                        "bag_contact_length")),
-    "flows": ("air flows", ("q_fan_cushion", "q_fan_bag", "q_leak_bow", "q_leak_stern",
-                            "q_bag_to_cushion", "mdot_fan_cushion", "mdot_fan_bag")),
-    "forces": ("heave forces", ("f_cushion_heave", "f_seal_heave", "f_hydrostatic_heave",
-                                "f_radiation_heave", "f_excitation_heave")),
-    "moments": ("pitch moments (bow down +)", ("f_cushion_pitch", "f_seal_pitch",
-                                               "f_hydrostatic_pitch", "f_radiation_pitch",
-                                               "f_excitation_pitch")),
-}
-
-#: Subsystem (plot panel) of each channel of :data:`ses_sim.rhs.CHANNELS`, from
-#: :data:`SUBSYSTEM_PANELS`.
-SUBSYSTEMS: dict[str, str] = {
-    channel: subsystem
-    for subsystem, (_, channels) in SUBSYSTEM_PANELS.items()
-    for channel in channels
+#: The built-in plot panels, in display order: key -> title. A channel names its
+#: panel (:class:`ses_sim.subsystem.Channel`); a subsystem may add panels of its own
+#: (:meth:`ses_sim.subsystem.Subsystem.panels`), shown after these. One panel a kind
+#: of quantity (one unit or a few related ones), so that a panel's curves share an
+#: axis: the heave forces [N] apart from the pitch moments [N m], the motions apart
+#: from their rates.
+PANEL_TITLES: dict[str, str] = {
+    "motions": "motions (pitch bow down +)",
+    "velocities": "velocities (pitch bow down +)",
+    "accelerations": "accelerations",
+    "pressures": "cushion and bag pressure",
+    "air": "air volumes, masses, footprint",
+    "waves": "incident waves",
+    "seals": "seal gaps and contact",
+    "flows": "air flows",
+    "forces": "heave forces",
+    "moments": "pitch moments (bow down +)",
 }
 
 #: Points of the seal outlines: the bow finger line (wet-deck attachment, where it
@@ -124,31 +110,29 @@ DIAGNOSTICS_CHANNELS: tuple[tuple[str, str, str], ...] = (
 )
 
 
-def log_groups() -> dict[str, tuple]:
+def log_groups(channels: Sequence[Channel], panel_titles: dict[str, str] | None = None) -> dict[str, tuple]:
     """The Float64MultiArray groups of a run log, as :class:`LogWriter` takes them.
+
+    Parameters
+    ----------
+    channels : the scalar channels, in output-row order.
+    panel_titles : titles of panels beyond :data:`PANEL_TITLES`.
 
     Returns
     -------
     dict
         Group name -> (names, units, channel metadata).
-
-    Raises
-    ------
-    KeyError
-        A channel of :data:`ses_sim.rhs.CHANNELS` has no entry in
-        :data:`SUBSYSTEMS`.
     """
-    names = [c[0] for c in rhs.CHANNELS]
-    missing = [n for n in names if n not in SUBSYSTEMS]
-    if missing:
-        raise KeyError(f"channels without a subsystem in log_channels.SUBSYSTEMS: {missing}")
+    titles = {**PANEL_TITLES, **(panel_titles or {})}
     return {
         SCALARS: (
-            names,
-            [c[1] for c in rhs.CHANNELS],
+            [c.name for c in channels],
+            [c.units for c in channels],
             {
-                "subsystems": ",".join(SUBSYSTEMS[n] for n in names),
-                "long_names": json.dumps([c[2] for c in rhs.CHANNELS], ensure_ascii=False),
+                "subsystems": ",".join(c.panel for c in channels),
+                "long_names": json.dumps([c.description for c in channels], ensure_ascii=False),
+                "panel_titles": json.dumps({p: titles.get(p, p) for p in dict.fromkeys(c.panel for c in channels)},
+                                           ensure_ascii=False),
             },
         ),
         SEAL_SHAPE: (
@@ -309,6 +293,9 @@ class RunLogWriter:
         A record ``log`` describing the groups is added.
     seals : SealGeometry
         Geometry for the seal outlines.
+    channels : sequence of Channel
+        The scalar channels, in output-row order (they must include ``heave``,
+        ``pitch``, ``bow_immersion`` and ``bag_contact_length``).
     log_rate_hz : float
         Rate of the samples given to :meth:`write_block` [Hz].
     seal_rate_hz : float, optional
@@ -329,14 +316,19 @@ class RunLogWriter:
         path: str | os.PathLike,
         metadata: dict[str, dict[str, str]],
         seals: SealGeometry,
+        channels: Sequence[Channel],
         log_rate_hz: float,
         seal_rate_hz: float = 10.0,
         chunk_size: int = 1 << 20,
+        panel_titles: dict[str, str] | None = None,
     ) -> None:
         if not (log_rate_hz > 0 and seal_rate_hz > 0):
             raise ValueError("log_rate_hz and seal_rate_hz must be positive")
         self.seal_every = max(1, round(log_rate_hz / seal_rate_hz))
         self._seals = seals
+        index = {c.name: i for i, c in enumerate(channels)}
+        self._heave, self._pitch = index["heave"], index["pitch"]
+        self._bow_immersion, self._bag_contact = index["bow_immersion"], index["bag_contact_length"]
         record = {
             "groups": json.dumps({SCALARS: "every sample", HULL_POSE: "every sample",
                                   SEAL_SHAPE: f"every {self.seal_every} samples",
@@ -346,7 +338,7 @@ class RunLogWriter:
             "hull_frame": "FrameTransform hull -> world: translation (0, 0, heave), "
                           "rotation about +y by +pitch (bow down positive)",
         }
-        self._writer = LogWriter(path, log_groups(), {**metadata, "log": record},
+        self._writer = LogWriter(path, log_groups(channels, panel_titles), {**metadata, "log": record},
                                  chunk_size=chunk_size, frames={HULL_POSE: HULL_FRAMES})
         self._n_samples = 0
         self._steps_total = 0
@@ -361,18 +353,18 @@ class RunLogWriter:
         time_s : numpy.ndarray
             ``(n,)`` sim times [s] from run start.
         rows : numpy.ndarray
-            ``(n, rhs.N_OUT)`` output rows in :data:`ses_sim.rhs.CHANNELS` order.
+            ``(n, n_channels)`` output rows in the order of the writer's channels.
         """
         start = time.perf_counter()
         time_s = np.asarray(time_s, dtype=np.float64)
         rows = np.asarray(rows, dtype=np.float64)
         self._writer.write(SCALARS, time_s, rows)
-        translation, quaternion = hull_pose(rows[:, rhs.O_HEAVE], rows[:, rhs.O_PITCH])
+        translation, quaternion = hull_pose(rows[:, self._heave], rows[:, self._pitch])
         self._writer.write_frames(HULL_POSE, time_s, translation, quaternion)
         pick = (self._n_samples + np.arange(time_s.size)) % self.seal_every == 0
         self._writer.write(
             SEAL_SHAPE, time_s[pick],
-            self._seals.points(rows[pick, rhs.O_BOW_IMMERSION], rows[pick, rhs.O_BAG_CONTACT]),
+            self._seals.points(rows[pick, self._bow_immersion], rows[pick, self._bag_contact]),
         )
         self._n_samples += time_s.size
         self._log_wall += time.perf_counter() - start

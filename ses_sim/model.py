@@ -1,109 +1,93 @@
-"""Assembly: from a validated :class:`~ses_sim.config.Vessel` to the packed arrays of the time loop.
+"""Assembly of one craft: its subsystems, their layout, packed parameters and compiled code.
 
-This is glue: it packs the parameters of each subsystem (mass, hull hydrostatics,
-cushion, seals, fans) into the flat array indexed by ``ses_sim.rhs.P_*``. The
-physics lives in the subsystem modules.
+This is glue: the physics lives in the subsystem modules (:mod:`ses_sim.subsystems`),
+the layout and the generated right-hand side in :mod:`ses_sim.assembly`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from types import ModuleType
+from typing import Mapping
 
 import numpy as np
 
-from seals.bag import simple_bag_params
-from seals.finger import finger_seal_params
-
-from . import rhs
+from .assembly import Layout, compile_layout
 from .config import Vessel
-from .plenum import pack_fans
-from .waves import N_WAVE_COLUMNS
+from .subsystems import subsystems_of
 
 
 @dataclass(frozen=True)
 class CraftModel:
-    """Packed parameters of one craft.
+    """One craft ready for the time loop.
 
     Attributes
     ----------
     vessel : the configuration it was built from.
-    params : packed parameters, indexed by ``ses_sim.rhs.P_*``.
-    fans : packed fan characteristics.
+    layout : states, parameters, wave columns and channels of its subsystems.
+    params : packed parameters (addressed by ``"subsystem.param"`` through the layout).
     """
 
     vessel: Vessel
+    layout: Layout
     params: np.ndarray
-    fans: np.ndarray
+    _code: list = field(default_factory=list, repr=False, compare=False)
 
-    def with_params(self, **entries: float | np.ndarray) -> "CraftModel":
-        """A copy with some packed entries replaced, given by ``P_*`` name without the prefix."""
+    @property
+    def code(self) -> ModuleType:
+        """The compiled generated module (``evaluate``, ``integrate_steps``), made on first use."""
+        if not self._code:
+            self._code.append(compile_layout(self.layout))
+        return self._code[0]
+
+    def with_params(self, entries: Mapping[str, float | np.ndarray]) -> "CraftModel":
+        """A copy with some parameters replaced, by ``"subsystem.param"`` name."""
         p = self.params.copy()
         for name, value in entries.items():
-            idx = getattr(rhs, "P_" + name.upper())
+            sl = self.layout.parameter(name)
             value = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
-            p[idx : idx + value.size] = value
-        return CraftModel(self.vessel, p, self.fans)
+            if value.size != sl.stop - sl.start:
+                raise ValueError(f"{name}: {value.size} values for a parameter of {sl.stop - sl.start}")
+            p[sl] = value
+        return CraftModel(self.vessel, self.layout, p, self._code)
 
+    def param(self, name: str) -> float | np.ndarray:
+        """Parameter ``"subsystem.param"`` (a float if it has one entry)."""
+        v = self.params[self.layout.parameter(name)]
+        return float(v[0]) if v.size == 1 else v.copy()
 
-def rigid_body_mass_matrix(vessel: Vessel) -> np.ndarray:
-    """Heave–pitch mass matrix about the body origin [kg, kg m²].
-
-    The pitch inertia about the origin on the waterline is ``m (k_yy² + z_G²)``; the
-    CG lies at x = 0, so there is no heave–pitch mass coupling.
-    """
-    m = vessel.mass.mass_kg
-    return np.diag([m, m * (vessel.mass.kyy_m**2 + vessel.mass.zg_m**2)])
+    def output(self, row: np.ndarray, name: str) -> float:
+        """Channel ``name`` of an output row."""
+        return float(row[self.layout.out(name)])
 
 
 def assemble(vessel: Vessel) -> CraftModel:
-    """Pack a vessel without side-hull hydrodynamics and with the equilibrium unset.
+    """The craft's subsystems with their default parameters (hull unattached, equilibrium unset).
 
     :func:`ses_sim.equilibrium.solve_equilibrium` fills the equilibrium entries and
-    :func:`ses_sim.hull.attach_hydrodynamics` the added mass, stiffness and kernel.
+    :func:`ses_sim.hull.attach_hydrodynamics` the added mass, stiffness and radiation.
     """
-    env, c, h = vessel.environment, vessel.cushion, vessel.hull
-    P = np.zeros(rhs.P_N)
-    P[rhs.P_RHO_WATER] = env.rho_water_kg_m3
-    P[rhs.P_G] = env.g_m_s2
-    P[rhs.P_P_AMBIENT] = env.p_ambient_pa
-    P[rhs.P_RHO_AIR] = env.rho_air_kg_m3
-    P[rhs.P_KAPPA] = env.kappa
-    P[rhs.P_WEIGHT] = vessel.mass.mass_kg * env.g_m_s2
-    P[rhs.P_MG_ZG] = vessel.mass.mass_kg * env.g_m_s2 * vessel.mass.zg_m
-    P[rhs.P_MINV : rhs.P_MINV + 4] = np.linalg.inv(rigid_body_mass_matrix(vessel)).ravel()
-    P[rhs.P_CUSHION_X_AFT] = c.x_aft_m
-    P[rhs.P_CUSHION_BEAM] = c.beam_m
-    P[rhs.P_WET_DECK] = c.wet_deck_height_m
-    P[rhs.P_BOW_EDGE_Z] = vessel.bow_seal.edge_height_m
-    P[rhs.P_BOW_CD] = vessel.bow_seal.c_d
-    P[rhs.P_BOW_SEALED] = float(vessel.bow_seal.sealed)
-    s = vessel.stern_seal
-    P[rhs.P_STERN_EDGE_Z] = s.edge_height_m
-    P[rhs.P_STERN_CD] = s.c_d
-    P[rhs.P_STERN_SEALED] = float(s.sealed)
-    P[rhs.P_FEED_AREA] = s.feed_hole_area_m2
-    P[rhs.P_FEED_CD] = s.feed_hole_c_d
-    P[rhs.P_X_BOW_END] = h.x_fwd_m
-    P[rhs.P_X_STERN_END] = h.x_aft_m
-    P[rhs.P_N_FANS] = len(vessel.fans)
-    # a floor that keeps trial states of the equilibrium search finite; the
-    # equilibrium sets the run's stopping volume from the rest volume
-    P[rhs.P_V_CUSHION_MIN] = 1e-3 * c.beam_m * c.length_m * c.wet_deck_height_m
-    fp = finger_seal_params(c.x_fwd_m, vessel.bow_seal.finger_angle_deg)
-    P[rhs.P_FINGER : rhs.P_FINGER + fp.size] = fp
-    bp = simple_bag_params(
-        c.x_aft_m, c.beam_m, s.bag_volume_m3, s.cushion_volume_taken_m3, s.contact_slope_deg, s.max_contact_length_m
-    )
-    P[rhs.P_BAG : rhs.P_BAG + bp.size] = bp
-    return CraftModel(vessel, P, pack_fans(vessel.fans))
+    layout = Layout(subsystems_of(vessel))
+    return CraftModel(vessel, layout, layout.default_parameters())
 
 
-def evaluate_at(model: CraftModel, y: np.ndarray, wave_row: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """State derivative and output row at ``y`` with no radiation memory (a convenience for Python callers)."""
-    w = np.zeros(N_WAVE_COLUMNS) if wave_row is None else np.asarray(wave_row, dtype=float)
-    dy = np.empty(np.asarray(y).size)
-    o = np.empty(rhs.N_OUT)
-    rhs.evaluate(np.asarray(y, dtype=float), w, np.zeros(rhs.N_DOF), 0.0, np.zeros((rhs.N_DOF, rhs.N_DOF)),
-                 model.params, model.fans,
-                 np.zeros(rhs.N_SCRATCH), dy, o)
+def evaluate_at(model: CraftModel, y: np.ndarray, wave_row: Mapping[str, float] | np.ndarray | None = None,
+                radiation_ss: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """State derivative and output row at ``y`` with no convolution memory (for Python callers).
+
+    ``wave_row`` is a full table row or a mapping of wave-term names to values (the
+    others zero).
+    """
+    layout = model.layout
+    if wave_row is None or isinstance(wave_row, Mapping):
+        w = np.zeros(max(len(layout.wave_terms), 1))
+        for name, value in (wave_row or {}).items():
+            w[layout.wave_column[name]] = value
+    else:
+        w = np.asarray(wave_row, dtype=float)
+    y = np.asarray(y, dtype=float)
+    dy = np.empty(y.size)
+    o = np.empty(layout.n_out)
+    ss = np.zeros((layout.n_dof, layout.n_dof)) if radiation_ss is None else radiation_ss
+    model.code.evaluate(y, w, np.zeros(layout.n_dof), 0.0, ss, model.params, dy, o)
     return dy, o

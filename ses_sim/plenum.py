@@ -1,4 +1,4 @@
-"""Air plenums, fans and orifices (DESIGN.md §3, Moulijn eq. 3–7).
+"""Air plenums, fans and orifices (``docs/model.md``, "Plenums"; Moulijn 2000, eq. 3–7).
 
 The state of a plenum is the mass of air it holds. With the adiabatic law
 ``(p + p_a)/ρ^κ = p_a/ρ_a^κ`` the excess pressure follows from mass and volume
@@ -7,7 +7,7 @@ and a closed plenum keeps ``(p + p_a) V^κ`` constant exactly.
 
 Mass flows are ``ṁ = ρ_upstream Q``: a fan's volume flow is taken at its inlet
 density, leakage and feed-hole flows at the density of the plenum they leave
-(DESIGN.md §3). Taking every Q at plenum density (Moulijn's volume form) misses the
+. Taking every Q at plenum density (Moulijn's volume form) misses the
 air mass budget by about the density ratio, 3 % for a 5 kPa cushion.
 """
 
@@ -22,38 +22,15 @@ from .config import Fan
 #: law is blended into a linear one so that the right-hand side stays Lipschitz.
 ORIFICE_DP_REGULARISATION_PA = 1.0
 
-# Layout of one row of the packed fan array (see :func:`pack_fans`).
-FAN_FEEDS = 0  #: 0 = cushion, 1 = bag
-FAN_SOURCE = 1  #: 0 = atmosphere, 1 = cushion
-FAN_RPM_RATIO = 2
-FAN_NPTS = 3
-FAN_TABLE = 4  #: then npts pressures [Pa] ascending, then npts flows [m³/s]
 
-FEEDS_CUSHION = 0
-FEEDS_BAG = 1
-SOURCE_ATMOSPHERE = 0
-SOURCE_CUSHION = 1
+def fan_table(fan: Fan) -> np.ndarray:
+    """The rated-speed characteristic packed for :func:`fan_flow`: pressures [Pa] ascending, then flows [m³/s].
 
-
-def pack_fans(fans: list[Fan]) -> np.ndarray:
-    """Flat array of fan characteristics for the time loop, one row per fan.
-
-    Each row holds the rated-speed table sorted by pressure (so that the flow is
-    interpolated as a function of pressure rise); rows are padded to a common length.
+    Sorted by pressure, so that the flow is interpolated as a function of pressure rise.
     """
-    n_max = max((len(f.table()[0]) for f in fans), default=2)
-    out = np.zeros((max(len(fans), 1), FAN_TABLE + 2 * n_max))
-    for i, f in enumerate(fans):
-        q, p = f.table()
-        order = np.argsort(p)
-        n = len(q)
-        out[i, FAN_FEEDS] = FEEDS_CUSHION if f.feeds == "cushion" else FEEDS_BAG
-        out[i, FAN_SOURCE] = SOURCE_ATMOSPHERE if f.draws_from == "atmosphere" else SOURCE_CUSHION
-        out[i, FAN_RPM_RATIO] = f.rpm_ratio
-        out[i, FAN_NPTS] = n
-        out[i, FAN_TABLE : FAN_TABLE + n] = np.asarray(p)[order]
-        out[i, FAN_TABLE + n : FAN_TABLE + 2 * n] = np.asarray(q)[order]
-    return out
+    q, p = fan.table()
+    order = np.argsort(p)
+    return np.concatenate([np.asarray(p, dtype=float)[order], np.asarray(q, dtype=float)[order]])
 
 
 @njit(cache=True, error_model="numpy")
@@ -80,21 +57,30 @@ def orifice_flow(c_d: float, area_m2: float, dp_pa: float, rho_upstream: float) 
 
 
 @njit(cache=True, error_model="numpy")
-def fan_flow(row: np.ndarray, pressure_rise_pa: float, density_ratio: float) -> float:
+def fan_flow(P: np.ndarray, offset: int, npts: int, rpm_ratio: float, pressure_rise_pa: float,
+             density_ratio: float) -> float:
     """Volume flow [m³/s at inlet density] of a fan against ``pressure_rise_pa``.
 
-    Fan laws: at speed ratio n the flow scales with n and the pressure with n²; the
+    The table (:func:`fan_table`) is read from ``P[offset : offset + 2 npts]``. Fan
+    laws: at speed ratio n the flow scales with n and the pressure with n²; the
     pressure also scales with the inlet density relative to the rated (ambient)
     one, ``density_ratio`` (a bag fan drawing from the cushion). Beyond the table the
     end segments are extended linearly (stall and backflow are a stated
     extrapolation, never a NaN).
     """
-    n_rpm = row[FAN_RPM_RATIO]
-    npts = int(row[FAN_NPTS])
-    p_tab = row[FAN_TABLE : FAN_TABLE + npts]
-    q_tab = row[FAN_TABLE + npts : FAN_TABLE + 2 * npts]
-    p = pressure_rise_pa / (n_rpm * n_rpm * density_ratio)
-    i = np.searchsorted(p_tab, p) - 1
-    i = min(max(i, 0), npts - 2)
-    slope = (q_tab[i + 1] - q_tab[i]) / (p_tab[i + 1] - p_tab[i])
-    return n_rpm * (q_tab[i] + slope * (p - p_tab[i]))
+    p = pressure_rise_pa / (rpm_ratio * rpm_ratio * density_ratio)
+    i = offset
+    while i < offset + npts - 2 and P[i + 1] < p:
+        i += 1
+    j = i + npts
+    slope = (P[j + 1] - P[j]) / (P[i + 1] - P[i])
+    return rpm_ratio * (P[j] + slope * (p - P[i]))
+
+
+@njit(cache=True, error_model="numpy")
+def seal_leakage(c_d: float, sealed: float, width_m: float, gap_m: float, p_cushion_pa: float,
+                 rho_upstream: float) -> float:
+    """Leakage under a seal, cushion to atmosphere: volume flow [m³/s] at the upstream density."""
+    if sealed != 0.0:
+        return 0.0
+    return orifice_flow(c_d, width_m * gap_m, p_cushion_pa, rho_upstream)

@@ -34,10 +34,9 @@ Recording layout (timeline ``sim_time``, a duration [s] from the run start):
   segments from the seal edges down by ``gap_bow`` / ``gap_stern``.
 * ``plots/<subsystem>/<channel>`` — ``Scalars``, named ``"<channel> [<unit>]"``. The
   subsystem is the log's own, ``ds[channel].attrs["subsystem"]`` (the ``subsystems``
-  channel metadata), or for a dataset without it
-  :data:`ses_sim.log_channels.SUBSYSTEMS`; the panels are titled and ordered by
-  :data:`ses_sim.log_channels.SUBSYSTEM_PANELS`, a subsystem not in it gets a panel
-  of its own name, a channel in none goes to ``other``.
+  channel metadata, the panel each subsystem declares for its channel); the panels
+  are titled and ordered by :data:`ses_sim.log_channels.PANEL_TITLES`, a panel not
+  in it (one a subsystem adds) gets its own name, a channel in none goes to ``other``.
 
 The wave surface is regenerated exactly: the log's ``sea`` metadata holds every
 generation parameter (seed included), so :func:`ses_sim.waves.irregular` /
@@ -76,10 +75,10 @@ import rerun as rr
 import rerun.blueprint as rrb
 import xarray as xr
 
-from . import rhs, waves
+from . import waves
 from .config import Vessel, vessel_from_dict
 from .equilibrium import Equilibrium
-from .log_channels import FINGER_POINTS, SCALARS, SUBSYSTEM_PANELS, SUBSYSTEMS, SealGeometry, hull_pose
+from .log_channels import FINGER_POINTS, PANEL_TITLES, SCALARS, SealGeometry, hull_pose
 from .mcap_log import read_log
 
 __all__ = [
@@ -96,11 +95,9 @@ __all__ = [
 APPLICATION_ID = "ses-sim"
 TIMELINE = "sim_time"
 
-# A channel without a subsystem (no attrs["subsystem"], and not in
-# log_channels.SUBSYSTEMS: a newer log than this code) is plotted here, so that
+# A channel without a panel (no attrs["subsystem"]) is plotted here, so that
 # nothing logged is hidden.
 OTHER = "other"
-_DESCRIPTION = {name: desc for name, _, desc in rhs.CHANNELS}
 
 MAX_SCENE_FRAMES = 36_000
 FINGER_STATIONS = 9  #: finger lines drawn across the cushion beam
@@ -383,17 +380,17 @@ def _water(surface: WaterSurface, geometry: SceneGeometry, t_s: np.ndarray, logg
 
 # ------------------------------------------------------------------------ sending
 
-def _label(name: str, units: str) -> str:
-    """Series name with unit, and the sign convention where it matters (DESIGN.md §1)."""
-    sign = " (bow down +)" if "bow down positive" in _DESCRIPTION.get(name, "") else ""
+def _label(name: str, units: str, description: str) -> str:
+    """Series name with unit, and the sign convention where it matters (pitch bow down +)."""
+    sign = " (bow down +)" if "bow down positive" in description else ""
     return f"{name} [{units}]{sign}"
 
 
 def _send_static(rec: rr.RecordingStream, geometry: SceneGeometry,
-                 channels: list[tuple[str, str, str]]) -> None:
+                 channels: list[tuple[str, str, str, str]]) -> None:
     """Everything that does not change in time: axes, meshes, styles, series names.
 
-    ``channels`` holds (name, units, subsystem) of each plotted channel.
+    ``channels`` holds (name, units, panel, description) of each plotted channel.
     """
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     for name, (vertices, normals, triangles, rgba) in geometry.meshes.items():
@@ -412,8 +409,8 @@ def _send_static(rec: rr.RecordingStream, geometry: SceneGeometry,
             static=True)
     for gap in ("bow_gap", "stern_gap"):
         rec.log(f"world/{gap}", rr.LineStrips3D.from_fields(colors=_GAP_RGB, radii=0.08), static=True)
-    for name, units, subsystem in channels:
-        rec.log(_plot_path(name, subsystem), rr.SeriesLines(names=_label(name, units)), static=True)
+    for name, units, subsystem, description in channels:
+        rec.log(_plot_path(name, subsystem), rr.SeriesLines(names=_label(name, units, description)), static=True)
 
 
 def _plot_path(name: str, subsystem: str) -> str:
@@ -486,22 +483,25 @@ def _send_block(rec: rr.RecordingStream, geometry: SceneGeometry, surface: Water
 
 # ------------------------------------------------------------------------ public API
 
-def default_blueprint(subsystems: list[str] | None = None) -> rrb.Blueprint:
-    """The layout: the 3-D scene and the motions on the left, the other subsystems right.
+def default_blueprint(subsystems: list[str] | None = None, titles: Mapping[str, str] | None = None) -> rrb.Blueprint:
+    """The layout: the 3-D scene and the motions on the left, the other panels right.
 
     Parameters
     ----------
     subsystems : list of str, optional
-        Subsystems to give a time-series panel, in this order; titled by
-        :data:`ses_sim.log_channels.SUBSYSTEM_PANELS` (a subsystem not in it by its
-        name); all of :data:`ses_sim.log_channels.SUBSYSTEM_PANELS` by default.
+        Panels to give a time-series view, in this order; all of
+        :data:`ses_sim.log_channels.PANEL_TITLES` by default.
+    titles : mapping, optional
+        Titles of panels beyond :data:`ses_sim.log_channels.PANEL_TITLES`; a panel
+        with none is titled by its name.
 
     Returns
     -------
     rerun.blueprint.Blueprint
     """
-    names = list(SUBSYSTEM_PANELS) if subsystems is None else list(subsystems)
-    views = {s: rrb.TimeSeriesView(origin=f"plots/{s}", name=SUBSYSTEM_PANELS.get(s, (s,))[0])
+    names = list(PANEL_TITLES) if subsystems is None else list(subsystems)
+    all_titles = {**PANEL_TITLES, **(titles or {})}
+    views = {s: rrb.TimeSeriesView(origin=f"plots/{s}", name=all_titles.get(s, s.replace("_", " ")))
              for s in names}
     scene = rrb.Spatial3DView(
         origin="world", name="hull over the waves (heave, pitch bow down +)",
@@ -548,21 +548,20 @@ def _plotted(ds: xr.Dataset) -> tuple[str, dict[str, str]]:
 
     The per-sample channels share heave's time coordinate ("time" for the first group
     read); channels of other groups (other sample times) are not plotted. The
-    subsystem is the log's ``attrs["subsystem"]``, else that of
-    :data:`ses_sim.log_channels.SUBSYSTEMS`, else ``other``.
+    panel is the log's ``attrs["subsystem"]``, else ``other``.
     """
     dim = ds["heave"].dims[0]
-    return dim, {str(v): str(ds[v].attrs.get("subsystem") or SUBSYSTEMS.get(str(v), OTHER))
+    return dim, {str(v): str(ds[v].attrs.get("subsystem") or OTHER)
                  for v in ds.data_vars if ds[v].dims == (dim,)}
 
 
 def _panels(subsystems: Mapping[str, str]) -> list[str]:
-    """The panels of channel -> subsystem ``subsystems``: those of
-    :data:`ses_sim.log_channels.SUBSYSTEM_PANELS` in its order, then any others in
+    """The panels of channel -> panel ``subsystems``: those of
+    :data:`ses_sim.log_channels.PANEL_TITLES` in its order, then any others in
     order of appearance, ``other`` last."""
     present = dict.fromkeys(subsystems.values())
-    return ([s for s in SUBSYSTEM_PANELS if s in present]
-            + [s for s in present if s not in SUBSYSTEM_PANELS and s != OTHER]
+    return ([s for s in PANEL_TITLES if s in present]
+            + [s for s in present if s not in PANEL_TITLES and s != OTHER]
             + ([OTHER] if OTHER in present else []))
 
 
@@ -602,7 +601,8 @@ def build_recording(ds: xr.Dataset, vessel: Vessel | None, recording: rr.Recordi
                            float(sea.get("speed_m_s", vessel.speed_m_s)),
                            float(_metadata(ds, "run").get("ramp_s", 0.0)))
     _send_static(recording, geometry,
-                 [(n, str(ds[n].attrs.get("units", "")), sub) for n, sub in subsystems.items()])
+                 [(n, str(ds[n].attrs.get("units", "")), sub, str(ds[n].attrs.get("long_name", "")))
+                  for n, sub in subsystems.items()])
     _send_block(recording, geometry, surface, t_s, data, subsystems, stride)
 
 
@@ -720,8 +720,8 @@ class LiveRerun:
     Notes
     -----
     Call :meth:`send` once per integration chunk with the rows just logged, in the
-    column order of :data:`ses_sim.rhs.CHANNELS`, then :meth:`close`. Also a context
-    manager.
+    column order of the craft's channels (``equilibrium.model.layout.channels``),
+    then :meth:`close`. Also a context manager.
     """
 
     def __init__(self, vessel: Vessel, equilibrium: Equilibrium, sea: waves.WaveComponents | None,
@@ -729,7 +729,10 @@ class LiveRerun:
                  max_scene_rate_hz: float = 50.0) -> None:
         self.save_path = None if save_path is None else Path(save_path)
         self._rec = _named_recording(vessel.name)
-        blueprint = default_blueprint()
+        layout = equilibrium.model.layout
+        self._channels = layout.channels
+        self._subsystems = {ch.name: ch.panel for ch in self._channels}
+        blueprint = default_blueprint(_panels(self._subsystems), layout.panel_titles)
         if self.save_path is None:
             self._rec.spawn(default_blueprint=blueprint)
         else:
@@ -737,9 +740,8 @@ class LiveRerun:
         self._geometry = SceneGeometry.from_vessel(vessel, equilibrium.heave_m, equilibrium.trim_rad)
         self._surface = WaterSurface(self._geometry.x_seals, sea, vessel.speed_m_s, ramp_s)
         self._max_rate = max_scene_rate_hz
-        self._subsystems = {name: SUBSYSTEMS.get(name, OTHER) for name in rhs.CHANNEL_NAMES}
         _send_static(self._rec, self._geometry,
-                     [(name, units, self._subsystems[name]) for name, units, _ in rhs.CHANNELS])
+                     [(ch.name, ch.units, ch.panel, ch.description) for ch in self._channels])
 
     def send(self, time_s: np.ndarray, rows: np.ndarray) -> None:
         """Send one block of logged rows.
@@ -749,16 +751,16 @@ class LiveRerun:
         time_s : numpy.ndarray
             (n,) sim times [s], increasing.
         rows : numpy.ndarray
-            (n, len(rhs.CHANNELS)) values in the order and units of
-            :data:`ses_sim.rhs.CHANNELS`.
+            (n, n_channels) values in the order and units of the craft's channels.
         """
         time_s = np.asarray(time_s, dtype=np.float64).reshape(-1)
         rows = np.asarray(rows, dtype=np.float64)
-        if rows.shape != (time_s.size, rhs.N_OUT):
-            raise ValueError(f"rows of shape {rows.shape}, expected ({time_s.size}, {rhs.N_OUT})")
+        n_out = len(self._channels)
+        if rows.shape != (time_s.size, n_out):
+            raise ValueError(f"rows of shape {rows.shape}, expected ({time_s.size}, {n_out})")
         if time_s.size == 0:
             return
-        data = {name: rows[:, i] for i, name in enumerate(rhs.CHANNEL_NAMES)}
+        data = {ch.name: rows[:, i] for i, ch in enumerate(self._channels)}
         dt = float(np.median(np.diff(time_s))) if time_s.size > 1 else 1.0
         stride = max(1, int(round(1.0 / (dt * self._max_rate))))
         self._surface = _send_block(self._rec, self._geometry, self._surface, time_s, data,

@@ -3,7 +3,7 @@
 ``simulate`` follows SciPy's ``solve_ivp`` in spirit: a plain function with explicit
 options that returns a result object. The traces are an ``xarray.Dataset`` with a
 ``time`` coordinate and one variable per channel (names and units in
-:data:`ses_sim.rhs.CHANNELS`).
+:attr:`ses_sim.assembly.Layout.channels` of the craft's subsystems).
 """
 
 from __future__ import annotations
@@ -18,12 +18,11 @@ from typing import Callable
 import numpy as np
 import xarray as xr
 
-from . import rhs
 from .config import Vessel, vessel_toml_text
 from .equilibrium import Equilibrium, solve_equilibrium
 from .errors import ConfigError, DivergenceError, HydroDataError
 from .hull import HullHydrodynamics, attach_hydrodynamics, load_hull_hydrodynamics
-from .integrator import STATUS_MESSAGES, STATUS_OK, integrate_steps
+from .integrator import STATUS_OK
 from .log_channels import RunLogWriter, SealGeometry
 from .model import assemble
 from .waves import WaveComponents, default_frequency_range, irregular, wave_table
@@ -131,7 +130,7 @@ def simulate(
     log_path : MCAP file to write incrementally, or None.
     hydro : hull hydrodynamics already loaded (else read from the vessel's file).
     on_block : called after every integration chunk with the chunk's logged times [s]
-        and rows (channels of :data:`ses_sim.rhs.CHANNELS`), e.g. to stream the run
+        and rows (channels of the layout, ``model.layout.channels``), e.g. to stream the run
         to a viewer (:class:`ses_sim.replay.LiveRerun`).
 
     Raises
@@ -150,22 +149,19 @@ def simulate(
     check_sea(sea, speed, dt, hydro)
     model, kernel_half, radiation_ss, excitation = attach_hydrodynamics(equilibrium.model, hydro, sea, dt,
                                                                         memory=options.radiation_memory)
-    c = vessel.cushion
-    waves = wave_table(
-        sea, speed, dt, n_steps,
-        {"cg": 0.0, "bow_seal": c.x_fwd_m, "stern_seal": c.x_aft_m},
-        (c.x_aft_m, c.x_fwd_m, c.beam_m), excitation, options.ramp_s,
-    ).columns
-    y = np.concatenate([equilibrium.state(), np.zeros(radiation_ss.shape[0] - rhs.N_DOF)])
-    y[0] = options.initial_heave_m
-    y[1] = options.initial_pitch_rad
-    velocity = np.zeros((n_steps + 1, rhs.N_DOF))
+    layout = model.layout
+    waves = wave_table(sea, speed, dt, n_steps, layout.wave_terms, excitation, options.ramp_s).columns
+    y = np.concatenate([equilibrium.state(), np.zeros(radiation_ss.shape[0] - layout.n_dof)])
+    y[layout.state("heave")] = options.initial_heave_m
+    y[layout.state("pitch")] = options.initial_pitch_rad
+    velocity = np.zeros((n_steps + 1, layout.n_dof))
     # compile (or load from numba's cache) the stepper now, so that the integration
     # timing of a first run is not its compile time: zero steps, nothing logged
-    integrate_steps(y.copy(), 0, 0, dt, waves, kernel_half, velocity, radiation_ss, model.params, model.fans,
-                    1, np.empty((1, rhs.N_OUT)), False)
+    integrate_steps = model.code.integrate_steps
+    integrate_steps(y.copy(), 0, 0, dt, waves, kernel_half, velocity, radiation_ss, model.params,
+                    1, np.empty((1, layout.n_out)), False)
     n_samples = n_steps // log_every + 1
-    log_rows = np.empty((n_samples, rhs.N_OUT))
+    log_rows = np.empty((n_samples, layout.n_out))
     timings = {"setup": _time.perf_counter() - t0, "integration": 0.0, "logging": 0.0}
 
     writer = None
@@ -173,6 +169,8 @@ def simulate(
         writer = RunLogWriter(
             log_path,
             seals=SealGeometry.from_vessel(vessel),
+            channels=layout.channels,
+            panel_titles=layout.panel_titles,
             log_rate_hz=options.log_rate_hz,
             metadata=_run_metadata(vessel, sea, options, equilibrium, hydro, kernel_half, radiation_ss),
         )
@@ -186,7 +184,7 @@ def simulate(
             n_last = min(n_done + chunk_steps, n_steps)
             t1 = _time.perf_counter()
             status, steps, logged = integrate_steps(
-                y, n_done, n_last, dt, waves, kernel_half, velocity, radiation_ss, model.params, model.fans,
+                y, n_done, n_last, dt, waves, kernel_half, velocity, radiation_ss, model.params,
                 log_every, log_rows[n_logged:], n_last == n_steps,
             )
             t2 = _time.perf_counter()
@@ -214,7 +212,7 @@ def simulate(
     if status != STATUS_OK:
         where = f" (log kept: {log_path})" if log_path is not None else ""
         raise DivergenceError(
-            f"run stopped at t = {n_done * dt:.3f} s: {STATUS_MESSAGES[status]}; "
+            f"run stopped at t = {n_done * dt:.3f} s: {layout.status_messages()[status]}; "
             f"reduce --dt, the sea state or the speed{where}"
         )
     return RunResult(traces, equilibrium, sea, options, None if log_path is None else Path(log_path), timings)
@@ -237,7 +235,7 @@ def _run_metadata(vessel: Vessel, sea: WaveComponents, options: RunOptions, equi
             "source": "" if hydro is None else hydro.source,
             "sha256": "" if hydro is None else hydro.sha256,
             "radiation": vessel.hydro.radiation if options.radiation_memory else "off",
-            "state_space_states": str(radiation_ss.shape[0] - rhs.N_DOF),
+            "state_space_states": str(radiation_ss.shape[0] - equilibrium.model.layout.n_dof),
             "kernel_lags": str(kernel_half.shape[0]),
         },
     }
@@ -255,8 +253,8 @@ def _progress(options: RunOptions, name: str):
 def _traces(rows: np.ndarray, dt_log: float, vessel: Vessel, equilibrium: Equilibrium) -> xr.Dataset:
     t = np.arange(rows.shape[0]) * dt_log
     data = {
-        name: ("time", rows[:, i], {"units": units, "long_name": long_name})
-        for i, (name, units, long_name) in enumerate(rhs.CHANNELS)
+        ch.name: ("time", rows[:, i], {"units": ch.units, "long_name": ch.description})
+        for i, ch in enumerate(equilibrium.model.layout.channels)
     }
     ds = xr.Dataset(data, coords={"time": ("time", t, {"units": "s"})})
     ds.attrs.update(

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import rhs
 from .equilibrium import Equilibrium
 
 MMWC_PA = 9.80665
@@ -47,7 +46,7 @@ def equilibrium_table(eq: Equilibrium) -> str:
         ("leakage bow / stern", f"{eq.output('q_leak_bow'):.2f} / {eq.output('q_leak_stern'):.2f}", "m^3/s"),
         ("bag-to-cushion flow", eq.output("q_bag_to_cushion"), "m^3/s"),
         ("cushion air volume", eq.output("v_cushion"), "m^3"),
-        ("weight on cushion", eq.output("f_cushion_heave") / eq.model.params[rhs.P_WEIGHT], "(fraction)"),
+        ("weight on cushion", eq.output("f_cushion_heave") / eq.model.param("rigid_body.weight"), "(fraction)"),
     ]
     lines = ["static equilibrium (calm water):"]
     for label, value, unit in rows:

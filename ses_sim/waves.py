@@ -43,28 +43,9 @@ from scipy import integrate, optimize
 G_STANDARD = 9.81
 """Default gravitational acceleration [m/s²]."""
 
-WAVE_COLUMNS: tuple[str, ...] = (
-    "zeta_cg",
-    "zeta_bow_seal",
-    "zeta_stern_seal",
-    "cushion_integral",
-    "f_exc_heave",
-    "f_exc_pitch",
-)
-"""Column order of :attr:`WaveTable.columns`; units [m, m, m, m³, N, N·m].
-Import the indices by name (``W_*``), not by value."""
-
-W_ZETA_CG = 0
-W_ZETA_BOW_SEAL = 1
-W_ZETA_STERN_SEAL = 2
-W_CUSHION_INTEGRAL = 3
-W_F_EXC_HEAVE = 4
-W_F_EXC_PITCH = 5
-N_WAVE_COLUMNS = len(WAVE_COLUMNS)
-assert N_WAVE_COLUMNS == 6, "_phasor_sums is written for exactly six columns"
-
-X_POINT_KEYS = ("cg", "bow_seal", "stern_seal")
-"""Keys ``wave_table`` expects in ``x_points_m``."""
+PHASOR_GROUP = 6
+"""Columns summed per pass of :func:`_phasor_sums`; a table of more wave terms is
+summed in groups of this many (the last group padded with zero coefficients)."""
 
 UNIFORM_GRID_MAX_COMPONENTS = 400
 """Above this many components a non-repeating uniform grid is replaced by
@@ -587,8 +568,9 @@ class WaveTable:
     time : np.ndarray
         t_i [s], shape (2N+1,).
     columns : np.ndarray
-        Shape (2N+1, N_WAVE_COLUMNS), float64, C-contiguous; column j holds
-        ``WAVE_COLUMNS[j]`` (index constants ``W_*``).
+        Shape (2N+1, n), float64, C-contiguous, n a multiple of ``PHASOR_GROUP``;
+        column j holds wave term j of the list the table was made from (the
+        columns past the last term are zero).
     """
 
     time: np.ndarray
@@ -598,8 +580,8 @@ class WaveTable:
 @numba.njit(cache=True, fastmath={"reassoc", "contract"})
 def _phasor_sums(omega_e: np.ndarray, amplitude: np.ndarray, phase: np.ndarray,
                  coef_re: np.ndarray, coef_im: np.ndarray, h: float,
-                 out: np.ndarray) -> None:
-    """out[i, m] = Re Σ_j a_j e^{i(ω_ej t_i + ε_j)} C[m, j], t_i = i·h.
+                 out: np.ndarray, c0: int) -> None:
+    """out[i, c0 + m] = Re Σ_j a_j e^{i(ω_ej t_i + ε_j)} C[m, j], t_i = i·h, m < 6.
 
     The phasors z_j = a_j e^{i(ω_ej t + ε_j)} advance by complex
     multiplication instead of a cos/sin each; every _PHASOR_BLOCK steps they
@@ -612,7 +594,8 @@ def _phasor_sums(omega_e: np.ndarray, amplitude: np.ndarray, phase: np.ndarray,
     column sums of each row in registers, so each C[m, j] is loaded once per
     two rows; the phasor then advances by e^{2iω_e h} in the same pass.
     That is 1.7–1.9× the speed of one row and one column per pass (four rows
-    per pass spill registers and are slower).  The column count is fixed at 6.
+    per pass spill registers and are slower).  So the kernel sums six columns;
+    :func:`wave_table` calls it once per group of six.
     """
     n_time = out.shape[0]
     n_comp = omega_e.size
@@ -654,46 +637,49 @@ def _phasor_sums(omega_e: np.ndarray, amplitude: np.ndarray, phase: np.ndarray,
                 b5 += yr * c5r[j] - yi * c5i[j]
                 z_re[j] = zr * w2_re[j] - zi * w2_im[j]
                 z_im[j] = zr * w2_im[j] + zi * w2_re[j]
-            out[i, 0] = a0
-            out[i, 1] = a1
-            out[i, 2] = a2
-            out[i, 3] = a3
-            out[i, 4] = a4
-            out[i, 5] = a5
+            out[i, c0 + 0] = a0
+            out[i, c0 + 1] = a1
+            out[i, c0 + 2] = a2
+            out[i, c0 + 3] = a3
+            out[i, c0 + 4] = a4
+            out[i, c0 + 5] = a5
             if i + 1 < i_end:
-                out[i + 1, 0] = b0
-                out[i + 1, 1] = b1
-                out[i + 1, 2] = b2
-                out[i + 1, 3] = b3
-                out[i + 1, 4] = b4
-                out[i + 1, 5] = b5
+                out[i + 1, c0 + 0] = b0
+                out[i + 1, c0 + 1] = b1
+                out[i + 1, c0 + 2] = b2
+                out[i + 1, c0 + 3] = b3
+                out[i + 1, c0 + 4] = b4
+                out[i + 1, c0 + 5] = b5
 
 
-def _column_coefficients(components: WaveComponents, speed_m_s: float,
-                         x_points_m: dict[str, float], cushion: tuple[float, float, float],
-                         excitation: np.ndarray | None) -> np.ndarray:
-    """Complex C[column, j] such that the un-ramped column is Re Σ_j z_j C[column, j]."""
+def _column_coefficients(components: WaveComponents, terms, excitation: np.ndarray | None) -> np.ndarray:
+    """Complex C[column, j] such that the un-ramped column is Re Σ_j z_j C[column, j].
+
+    ``terms`` are :class:`ses_sim.subsystem.WaveTerm`; the rows are padded with zeros
+    to a multiple of ``PHASOR_GROUP``.
+    """
     k = components.wavenumber
-    x_aft, x_fwd, beam = cushion
-    length = x_fwd - x_aft
-    # ∫_{x_a}^{x_f} e^{ikx} dx = L e^{ik x_mid} sinc(kL/2); np.sinc(u) = sin(πu)/(πu)
-    # is finite at k → 0, where the integral tends to L.
-    cushion_coef = beam * length * np.exp(1j * k * 0.5 * (x_aft + x_fwd)) * np.sinc(
-        k * length / (2.0 * math.pi))
-    coef = np.zeros((N_WAVE_COLUMNS, components.n_components), dtype=np.complex128)
-    coef[W_ZETA_CG] = np.exp(1j * k * x_points_m["cg"])
-    coef[W_ZETA_BOW_SEAL] = np.exp(1j * k * x_points_m["bow_seal"])
-    coef[W_ZETA_STERN_SEAL] = np.exp(1j * k * x_points_m["stern_seal"])
-    coef[W_CUSHION_INTEGRAL] = cushion_coef
-    if excitation is not None:
-        coef[W_F_EXC_HEAVE] = excitation[:, 0]
-        coef[W_F_EXC_PITCH] = excitation[:, 1]
+    n_cols = -(-max(len(terms), 1) // PHASOR_GROUP) * PHASOR_GROUP
+    coef = np.zeros((n_cols, components.n_components), dtype=np.complex128)
+    for c, term in enumerate(terms):
+        if term.kind == "elevation":
+            coef[c] = np.exp(1j * k * term.x_m)
+        elif term.kind == "area_integral":
+            length = term.x_fwd_m - term.x_aft_m
+            # ∫_{x_a}^{x_f} e^{ikx} dx = L e^{ik x_mid} sinc(kL/2); np.sinc(u) = sin(πu)/(πu)
+            # is finite at k → 0, where the integral tends to L.
+            coef[c] = term.beam_m * length * np.exp(1j * k * 0.5 * (term.x_aft_m + term.x_fwd_m)) * np.sinc(
+                k * length / (2.0 * math.pi))
+        elif term.kind == "excitation":
+            if excitation is not None:
+                coef[c] = excitation[:, term.dof]
+        else:
+            raise ValueError(f"wave term {term.name}: unknown kind {term.kind!r}")
     return coef
 
 
 def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_steps: int,
-               x_points_m: dict[str, float], cushion: tuple[float, float, float],
-               excitation: np.ndarray | None, ramp_s: float) -> WaveTable:
+               terms, excitation: np.ndarray | None, ramp_s: float) -> WaveTable:
     """Precompute the wave terms of a run on the RK4 half-step grid.
 
     Parameters
@@ -706,14 +692,12 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
         Integrator time step [s]; the table step is dt/2.
     n_steps : int
         Number of integrator steps N; the table has 2N + 1 rows.
-    x_points_m : dict
-        Body-frame x [m] of ``"cg"`` (normally 0), ``"bow_seal"`` and
-        ``"stern_seal"``; exactly these keys.
-    cushion : tuple of float
-        ``(x_aft_m, x_fwd_m, beam_m)`` of the rectangular cushion footprint [m].
+    terms : sequence of ses_sim.subsystem.WaveTerm
+        The columns: elevations at body-frame x [m], integrals ∬ζ dS over
+        rectangles of the water plane [m³], excitation forces by DOF.
     excitation : np.ndarray or None
         Complex per-unit-amplitude heave force [N/m] and pitch moment [N·m/m]
-        at each component's wave frequency, shape (n_components, 2),
+        at each component's wave frequency, shape (n_components, n_dof),
         ``e^{+iωt}``, referenced at x = 0; None gives zero forces.
     ramp_s : float
         Ramp duration [s]; 0 for none.
@@ -721,34 +705,31 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
     Returns
     -------
     WaveTable
-        ``columns[:, W_*]`` as listed in :data:`WAVE_COLUMNS`, all multiplied
-        by the ramp.  Elevations are positive up; the cushion integral is ∬ζ dS
-        over the footprint.  There are no rate columns (module docstring).
+        Column j holds ``terms[j]``, multiplied by the ramp. Elevations are
+        positive up. There are no rate columns (module docstring).
     """
     if dt_s <= 0.0 or n_steps < 0:
         raise ValueError("need dt_s > 0 and n_steps >= 0")
-    if set(x_points_m) != set(X_POINT_KEYS):
-        raise ValueError(f"x_points_m keys must be exactly {X_POINT_KEYS}, "
-                         f"got {sorted(x_points_m)}")
-    x_aft, x_fwd, beam = (float(v) for v in cushion)
-    if not (x_fwd > x_aft and beam > 0.0):
-        raise ValueError("cushion must be (x_aft, x_fwd, beam) with x_fwd > x_aft and beam > 0")
+    for term in terms:
+        if term.kind == "area_integral" and not (term.x_fwd_m > term.x_aft_m and term.beam_m > 0.0):
+            raise ValueError(f"wave term {term.name}: the rectangle needs x_fwd_m > x_aft_m and beam_m > 0")
     if excitation is not None:
         excitation = np.asarray(excitation, dtype=np.complex128)
-        if excitation.shape != (components.n_components, 2):
-            raise ValueError(f"excitation must have shape ({components.n_components}, 2), "
+        if excitation.ndim != 2 or excitation.shape[0] != components.n_components:
+            raise ValueError(f"excitation must have shape ({components.n_components}, n_dof), "
                              f"got {excitation.shape}")
 
     h = 0.5 * dt_s
     n_time = 2 * n_steps + 1
     time = np.arange(n_time) * h
-    coef = _column_coefficients(components, speed_m_s, x_points_m, (x_aft, x_fwd, beam),
-                                excitation)
-    columns = np.zeros((n_time, N_WAVE_COLUMNS))
+    coef = _column_coefficients(components, terms, excitation)
+    columns = np.zeros((n_time, coef.shape[0]))
     if components.n_components:
-        _phasor_sums(encounter_frequency(components, speed_m_s), components.amplitude,
-                     components.phase, np.ascontiguousarray(coef.real),
-                     np.ascontiguousarray(coef.imag), h, columns)
+        omega_e = encounter_frequency(components, speed_m_s)
+        for c0 in range(0, coef.shape[0], PHASOR_GROUP):
+            group = coef[c0 : c0 + PHASOR_GROUP]
+            _phasor_sums(omega_e, components.amplitude, components.phase, np.ascontiguousarray(group.real),
+                         np.ascontiguousarray(group.imag), h, columns, c0)
     if ramp_s > 0.0:
         # Only the rows inside the ramp (t < T_ramp, where r < 1) change.
         n_ramp = int(np.searchsorted(time, ramp_s))
