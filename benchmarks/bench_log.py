@@ -1,7 +1,7 @@
 """Log benchmark: write and read a 1-hour, 100 Hz run log with every channel group.
 
 The log is what :class:`ses_sim.log_channels.RunLogWriter` writes for a run: all
-``rhs.N_OUT`` channels per sample (random normal data, the worst case for zstd),
+the ses35 layout's channels per sample (random normal data, the worst case for zstd),
 the hull pose as ``foxglove.FrameTransform`` per sample, the seal outlines at 10 Hz
 and the diagnostics per 10 s block, written in 10 s blocks as the run loop does. The
 script measures
@@ -49,14 +49,22 @@ SEAL_RATE_HZ = 10.0
 GOAL_S = 5.0
 
 
+def _layout():
+    from ses_sim.config import load_vessel
+    from ses_sim.model import assemble
+
+    return assemble(load_vessel("ses35")).layout
+
+
+LAYOUT = _layout()  #: the ses35 channels: what a run of the built-in vessel logs
+
+
 def _data(n: int) -> tuple[np.ndarray, np.ndarray]:
     """Sample times [s] and random output rows, seal channels non-negative."""
-    from ses_sim import rhs
-
-    rows = np.random.default_rng(0).standard_normal((n, rhs.N_OUT))
-    rows[:, rhs.O_PITCH] *= 0.05
-    rows[:, rhs.O_BOW_IMMERSION] = np.abs(rows[:, rhs.O_BOW_IMMERSION])
-    rows[:, rhs.O_BAG_CONTACT] = np.abs(rows[:, rhs.O_BAG_CONTACT])
+    rows = np.random.default_rng(0).standard_normal((n, LAYOUT.n_out))
+    rows[:, LAYOUT.out("pitch")] *= 0.05
+    rows[:, LAYOUT.out("bow_immersion")] = np.abs(rows[:, LAYOUT.out("bow_immersion")])
+    rows[:, LAYOUT.out("bag_contact_length")] = np.abs(rows[:, LAYOUT.out("bag_contact_length")])
     return np.arange(n) / LOG_RATE_HZ, rows
 
 
@@ -65,7 +73,7 @@ def write_log(path: Path, t: np.ndarray, rows: np.ndarray, seals, metadata: dict
     from ses_sim.log_channels import RunLogWriter
 
     block = int(round(BLOCK_S * LOG_RATE_HZ))
-    with RunLogWriter(path, metadata, seals, LOG_RATE_HZ, SEAL_RATE_HZ) as w:
+    with RunLogWriter(path, metadata, seals, LAYOUT.channels, LOG_RATE_HZ, SEAL_RATE_HZ) as w:
         for k in range(0, t.size, block):
             w.write_block(t[k : k + block], rows[k : k + block])
             w.write_diagnostics(float(t[min(k + block, t.size) - 1]), 0.06, 2000, BLOCK_S)
@@ -73,7 +81,6 @@ def write_log(path: Path, t: np.ndarray, rows: np.ndarray, seals, metadata: dict
 
 def group_costs(t: np.ndarray, rows: np.ndarray, seals, repeats: int) -> dict[str, float]:
     """Time [s] of the payload building of each group over the whole record, in blocks."""
-    from ses_sim import rhs
     from ses_sim.log_channels import hull_pose
     from ses_sim.mcap_log import frame_transform_records
 
@@ -82,14 +89,14 @@ def group_costs(t: np.ndarray, rows: np.ndarray, seals, repeats: int) -> dict[st
 
     def poses() -> None:
         for k in range(0, t.size, block):
-            tr, q = hull_pose(rows[k : k + block, rhs.O_HEAVE], rows[k : k + block, rhs.O_PITCH])
+            tr, q = hull_pose(rows[k : k + block, LAYOUT.out("heave")], rows[k : k + block, LAYOUT.out("pitch")])
             frame_transform_records(2, k, t_ns[k : k + block], tr, q, "world", "hull")
 
     def shapes() -> None:
         every = int(round(LOG_RATE_HZ / SEAL_RATE_HZ))
         for k in range(0, t.size, block):
             r = rows[k : k + block : every]
-            seals.points(r[:, rhs.O_BOW_IMMERSION], r[:, rhs.O_BAG_CONTACT])
+            seals.points(r[:, LAYOUT.out("bow_immersion")], r[:, LAYOUT.out("bag_contact_length")])
 
     return {"pose payloads (numpy)": best_time(poses, repeats),
             "seal outline points": best_time(shapes, repeats)}
@@ -152,7 +159,6 @@ def replay(path: Path, tmp: Path) -> dict:
 def run(quick: bool) -> dict:
     from mcap.reader import make_reader
 
-    from ses_sim import rhs
     from ses_sim.config import load_vessel, vessel_toml_text
     from ses_sim.log_channels import SealGeometry
     from ses_sim.mcap_log import read_log
@@ -173,7 +179,7 @@ def run(quick: bool) -> dict:
         t_read_poses = best_time(lambda: read_log(path, poses=True), repeats)
         t_read_scalars = best_time(lambda: read_log(path, groups=["scalars"]), repeats)
         ds = read_log(path)
-        names = [c[0] for c in rhs.CHANNELS]
+        names = list(LAYOUT.channel_names)
         assert np.array_equal(np.stack([ds[c].values for c in names], axis=1), rows)
         with open(path, "rb") as f:
             summary = make_reader(f).get_summary()
@@ -184,7 +190,7 @@ def run(quick: bool) -> dict:
         uncompressed = sum(c.uncompressed_size for c in summary.chunk_indexes)
         result = {
             "case": {"duration_s": DURATION_S, "log_rate_hz": LOG_RATE_HZ, "samples": n,
-                     "scalar_channels": rhs.N_OUT, "block_s": BLOCK_S,
+                     "scalar_channels": LAYOUT.n_out, "block_s": BLOCK_S,
                      "seal_rate_hz": SEAL_RATE_HZ, "data": "random normal (incompressible)"},
             "messages": {"total": n_messages, **per_channel},
             "write_s": t_write,

@@ -34,13 +34,15 @@ from __future__ import annotations
 from numba import njit
 
 
-@njit(cache=True, error_model="numpy")
+# not cached on its own: compiled into ses_sim's generated right-hand side
+@njit(error_model="numpy")
 def simple_bag_volumes(bag_volume_m3: float, cushion_volume_taken_m3: float) -> tuple[float, float]:
     """(bag plenum volume, cushion volume taken by the bag) [m³]: both fixed in the simple bag."""
     return bag_volume_m3, cushion_volume_taken_m3
 
 
-@njit(cache=True, error_model="numpy")
+# not cached on its own: compiled into ses_sim's generated right-hand side
+@njit(error_model="numpy")
 def simple_bag_contact(x_edge_m: float, width_m: float, cot_slope: float, max_contact_m: float,
                        edge_height_m: float, z3_m: float, z5_rad: float, zeta_m: float,
                        p_bag_pa: float) -> tuple[float, float, float, float]:

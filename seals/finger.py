@@ -17,7 +17,8 @@ from __future__ import annotations
 from numba import njit
 
 
-@njit(cache=True, error_model="numpy")
+# not cached on its own: compiled into ses_sim's generated right-hand side
+@njit(error_model="numpy")
 def finger_seal(x_edge_m: float, cot_angle: float, edge_height_m: float, z3_m: float, z5_rad: float,
                 zeta_m: float) -> tuple[float, float, float]:
     """Gap, immersion and effective forward end of the cushion at the bow finger seal.

@@ -25,7 +25,6 @@ import os
 import re
 import sys
 import textwrap
-from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 from typing import Sequence
@@ -34,7 +33,7 @@ import numba
 import numpy as np
 
 from . import integrator
-from .subsystem import Channel, Contribution, Stage, State, Subsystem, WaveTerm
+from .subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, WaveTerm
 
 logger = logging.getLogger(__name__)
 
@@ -43,16 +42,6 @@ RUNTIME_ARGS = ("y", "dy", "memory_history", "h_mem", "radiation_ss")
 
 class LayoutError(ValueError):
     """The subsystem declarations do not fit together (a programming error, not bad input)."""
-
-
-@dataclass(frozen=True)
-class Limit:
-    """A physical range the run must stay in: ``|signal| <= max_abs`` and ``signal > P[min_param]``."""
-
-    signal: str
-    message: str
-    max_abs: float | None = None
-    min_param: str | None = None
 
 
 def _ident(name: str) -> str:

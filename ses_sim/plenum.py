@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit
 
 from .config import Fan
+from .subsystem import kernel
 
 #: pressure scale of the orifice regularisation [Pa]: below it the square root
 #: law is blended into a linear one so that the right-hand side stays Lipschitz.
@@ -77,7 +78,7 @@ def fan_flow(P: np.ndarray, offset: int, npts: int, rpm_ratio: float, pressure_r
     return rpm_ratio * (P[j] + slope * (p - P[i]))
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def seal_leakage(c_d: float, sealed: float, width_m: float, gap_m: float, p_cushion_pa: float,
                  rho_upstream: float) -> float:
     """Leakage under a seal, cushion to atmosphere: volume flow [m³/s] at the upstream density."""

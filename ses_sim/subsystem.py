@@ -29,9 +29,22 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 import numpy as np
+from numba import njit
 
 if TYPE_CHECKING:
     from .config import Vessel
+
+
+kernel = njit(error_model="numpy")
+"""Decorator of a stage kernel: numba, without a cache of its own.
+
+A kernel is compiled into the generated module of each layout
+(:func:`ses_sim.assembly.compile_layout`), which is cached under a hash of every
+source it depends on. A kernel cached on its own would be re-validated against its
+own file only, and keep a stale copy of any helper of another module it calls.
+Helpers that kernels call (:mod:`ses_sim.plenum`) may keep ``cache=True`` as long as
+they call no numba function of another module.
+"""
 
 
 @dataclass(frozen=True)
@@ -112,6 +125,20 @@ class WaveTerm:
 
 
 @dataclass(frozen=True)
+class Limit:
+    """A physical range the run must stay in: ``|signal| <= max_abs`` and ``signal > P[min_param]``.
+
+    ``min_param`` is a qualified parameter name (``"cushion.v_min"``); ``message``
+    names the cause when the run stops there.
+    """
+
+    signal: str
+    message: str
+    max_abs: float | None = None
+    min_param: str | None = None
+
+
+@dataclass(frozen=True)
 class Unknown:
     """An unknown of the static equilibrium: its name, scale and initial guess (in its units)."""
 
@@ -176,8 +203,8 @@ class Subsystem:
         """Summed signals this subsystem owns (zero when nothing contributes)."""
         return ()
 
-    def limits(self) -> tuple:
-        """The physical range of the run (:class:`ses_sim.assembly.Limit`), checked every step."""
+    def limits(self) -> tuple[Limit, ...]:
+        """The physical range of the run, checked at every step."""
         return ()
 
     def wave_terms(self) -> tuple[WaveTerm, ...]:

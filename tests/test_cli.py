@@ -29,6 +29,10 @@ def _write_toml(path, d):
             return "true" if v else "false"
         if isinstance(v, str):
             return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(v, dict):
+            return "{" + ", ".join(f"{kk} = {value(vv)}" for kk, vv in v.items()) + "}"
+        if isinstance(v, list):
+            return "[" + ", ".join(value(vv) for vv in v) + "]"
         return repr(v)
 
     lines = [f"{k} = {value(v)}" for k, v in d.items() if not isinstance(v, (dict, list))]

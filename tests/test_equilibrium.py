@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from ses_sim import waves
-from ses_sim.equilibrium import hull_buoyancy, solve_equilibrium
+from ses_sim.equilibrium import solve_equilibrium
 from ses_sim.model import assemble, evaluate_at
 from ses_sim.plenum import air_density
+from ses_sim.subsystems.hydrostatics import hull_buoyancy
 from ses_sim.run import RunOptions, simulate
 
 
@@ -33,15 +34,14 @@ def test_force_and_moment_balance(ses35, eq):
 
 
 def test_buoyancy_of_a_trimmed_box_is_exact(ses35):
-    model = assemble(ses35)
     h, env = ses35.hull, ses35.environment
     rho_g = env.rho_water_kg_m3 * env.g_m_s2
-    f, m = hull_buoyancy(model, 0.1, 0.01)
+    f, m = hull_buoyancy(ses35, 0.1, 0.01)
     # immersed depth draft - z3 + x z5 is linear and positive along the hull
     assert f == pytest.approx(rho_g * 2 * h.beam_m * h.length_m * (h.draft_m - 0.1), rel=1e-12)
     assert m == pytest.approx(-rho_g * 2 * h.beam_m * 0.01 * h.length_m**3 / 12, rel=1e-12)
     # the keel emerges aft when trimmed far bow down: only the immersed part carries
-    f, _ = hull_buoyancy(model, 0.0, 0.1)
+    f, _ = hull_buoyancy(ses35, 0.0, 0.1)
     xz = -h.draft_m / 0.1
     assert f == pytest.approx(rho_g * 2 * h.beam_m * 0.5 * 0.1 * (h.x_fwd_m - xz) ** 2, rel=1e-12)
 
@@ -65,8 +65,12 @@ def test_steady_fan_flow_equals_leakage(ses35, eq):
 
 def test_rest_state_is_a_fixed_point_of_the_rhs(eq):
     dy, _ = evaluate_at(eq.model, eq.state())
-    scale = np.array([1, 1, 9.81, 9.81 / 35, 200, 200])
-    assert np.max(np.abs(dy / scale)) < 1e-12
+    layout = eq.model.layout
+    scale = {"heave": 1, "pitch": 1, "heave_velocity": 9.81, "pitch_rate": 9.81 / 35,
+             "air_mass_cushion": 200, "air_mass_bag": 200}
+    assert all(abs(dy[layout.state(name)] / s) < 1e-12 for name, s in scale.items())
+    # every other state (the valves' filters and areas) rests too
+    assert np.max(np.abs(dy)) < 1e-9
 
 
 def test_calm_run_from_equilibrium_does_not_drift(ses35):

@@ -11,7 +11,10 @@ import textwrap
 import numpy as np
 import pytest
 
-from ses_sim import rhs
+from ses_sim.config import load_vessel
+from ses_sim.model import assemble
+
+LAYOUT = assemble(load_vessel("ses35")).layout
 from ses_sim.log_channels import HULL_POSE, hull_pose
 from ses_sim.mcap_log import MAGIC, POSE_FIELDS, read_log
 
@@ -21,20 +24,23 @@ BLOCK = 100  # samples per write_block: 1 s at 100 Hz
 CHUNK = 1 << 16  # bytes
 # A scalars message is 31 bytes of record head, 20 of CDR head and 8 per channel, so
 # an unfinished chunk holds at most this many samples.
-MAX_SAMPLES_PER_CHUNK = CHUNK // (31 + 20 + 8 * rhs.N_OUT) + 1
+MAX_SAMPLES_PER_CHUNK = CHUNK // (31 + 20 + 8 * LAYOUT.n_out) + 1
 
 CHILD = textwrap.dedent(
     f"""
     import sys, time
     import numpy as np
-    from ses_sim import load_vessel, rhs
+    from ses_sim import load_vessel
     from ses_sim.log_channels import RunLogWriter, SealGeometry
+    from ses_sim.model import assemble
 
-    seals = SealGeometry.from_vessel(load_vessel("ses35"))
+    vessel = load_vessel("ses35")
+    layout = assemble(vessel).layout
+    seals = SealGeometry.from_vessel(vessel)
     # No context manager and no close: only the kill ends this run.
-    w = RunLogWriter(sys.argv[1], {{"run": {{"seed": "9"}}}}, seals, 100.0, chunk_size={CHUNK})
+    w = RunLogWriter(sys.argv[1], {{"run": {{"seed": "9"}}}}, seals, layout.channels, 100.0, chunk_size={CHUNK})
     for k in range(100_000):
-        rows = np.random.default_rng(k).standard_normal(({BLOCK}, rhs.N_OUT))
+        rows = np.random.default_rng(k).standard_normal(({BLOCK}, layout.n_out))
         w.write_block((k * {BLOCK} + np.arange({BLOCK})) * 0.01, rows)
         w.write_diagnostics((k + 1) * {BLOCK} * 0.01, 0.01, 200, 1.0)
         print(k + 1, flush=True)
@@ -45,7 +51,7 @@ CHILD = textwrap.dedent(
 
 def _expected_rows(n_blocks: int) -> np.ndarray:
     return np.concatenate(
-        [np.random.default_rng(k).standard_normal((BLOCK, rhs.N_OUT)) for k in range(n_blocks)]
+        [np.random.default_rng(k).standard_normal((BLOCK, LAYOUT.n_out)) for k in range(n_blocks)]
     )
 
 
@@ -75,7 +81,7 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
     # Everything announced is there, but for at most the unfinished chunk.
     assert announced * BLOCK - MAX_SAMPLES_PER_CHUNK <= n
     rows = _expected_rows(-(-n // BLOCK))[:n]
-    names = [c[0] for c in rhs.CHANNELS]
+    names = list(LAYOUT.channel_names)
     assert np.array_equal(np.stack([ds[c].values for c in names], axis=1), rows)
     assert np.array_equal(np.rint(ds["time"].values * 100), np.arange(n))
     # The poses of the finished chunks read back too. A block's poses follow its
@@ -83,7 +89,7 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
     pose = np.stack([ds[f"{HULL_POSE}_{f}"].values for f in POSE_FIELDS], axis=1)
     m = pose.shape[0]
     assert announced * BLOCK - 2 * MAX_SAMPLES_PER_CHUNK <= m <= n
-    translation, quaternion = hull_pose(rows[:m, rhs.O_HEAVE], rows[:m, rhs.O_PITCH])
+    translation, quaternion = hull_pose(rows[:m, LAYOUT.out("heave")], rows[:m, LAYOUT.out("pitch")])
     assert np.array_equal(pose, np.concatenate([translation, quaternion], axis=1))
     assert json.loads(ds.attrs["run"]) == {"seed": "9"}
 

@@ -15,14 +15,14 @@ from mcap.reader import make_reader
 from mcap.records import Chunk, MessageIndex
 from mcap.stream_reader import StreamReader, breakup_chunk
 
-from ses_sim import log_channels, rhs
+from ses_sim.config import load_vessel
+from ses_sim.model import assemble
 from ses_sim.log_channels import (
     DIAGNOSTICS_CHANNELS,
     HULL_POSE,
     SCALARS,
     SEAL_SHAPE_NAMES,
-    SUBSYSTEM_PANELS,
-    SUBSYSTEMS,
+    PANEL_TITLES,
     RunLogWriter,
     SealGeometry,
     hull_pose,
@@ -39,6 +39,9 @@ from ses_sim.mcap_log import (
     frame_transform_records,
     read_log,
 )
+
+#: the ses35 layout: its channels are what a run logs
+LAYOUT = assemble(load_vessel("ses35")).layout
 
 NAMES = ["x", "z", "theta", "p_cushion"]
 UNITS = ["m", "m", "rad", "Pa"]
@@ -392,10 +395,10 @@ def test_pose_convention_bow_down_for_positive_pitch():
 def _rows(n, seed=11):
     """Random output rows with plausible seal channels (immersion, contact >= 0)."""
     rng = np.random.default_rng(seed)
-    rows = rng.standard_normal((n, rhs.N_OUT))
-    rows[:, rhs.O_PITCH] *= 0.05
-    rows[:, rhs.O_BOW_IMMERSION] = np.abs(rows[:, rhs.O_BOW_IMMERSION]) * 0.1
-    rows[:, rhs.O_BAG_CONTACT] = np.abs(rows[:, rhs.O_BAG_CONTACT])
+    rows = rng.standard_normal((n, LAYOUT.n_out))
+    rows[:, LAYOUT.out("pitch")] *= 0.05
+    rows[:, LAYOUT.out("bow_immersion")] = np.abs(rows[:, LAYOUT.out("bow_immersion")]) * 0.1
+    rows[:, LAYOUT.out("bag_contact_length")] = np.abs(rows[:, LAYOUT.out("bag_contact_length")])
     return rows
 
 
@@ -407,7 +410,7 @@ def run_log(tmp_path_factory, ses35):
     t, rows = np.arange(n) * 0.01, _rows(n)
     seals = SealGeometry.from_vessel(ses35)
     meta = {"run": {"seed": "3"}, "hydro": {"sha256": "ab" * 32}}
-    with RunLogWriter(path, meta, seals, log_rate_hz=100.0, seal_rate_hz=10.0,
+    with RunLogWriter(path, meta, seals, LAYOUT.channels, log_rate_hz=100.0, seal_rate_hz=10.0,
                       chunk_size=1 << 16) as w:
         for k in range(0, n, block):
             w.write_block(t[k : k + block], rows[k : k + block])
@@ -420,21 +423,21 @@ def test_run_log_round_trip(run_log):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ds = read_log(path, poses=True)
-    names = [c[0] for c in rhs.CHANNELS]
+    names = list(LAYOUT.channel_names)
     assert np.array_equal(_values(ds, names), rows)  # bit-identical, same index
     assert f"{HULL_POSE}_tz" not in read_log(path)  # poses only on request
     only = read_log(path, groups=[HULL_POSE])
     assert list(only.data_vars) == [f"{HULL_POSE}_{f}" for f in POSE_FIELDS]
     assert np.array_equal(_ns(ds["time"]), _ns(t))
-    for name, units, long_name in rhs.CHANNELS:
-        a = ds[name].attrs
-        assert (a["units"], a["long_name"], a["group"]) == (units, long_name, SCALARS)
-        assert a["subsystem"] == SUBSYSTEMS[name]
+    for ch in LAYOUT.channels:
+        a = ds[ch.name].attrs
+        assert (a["units"], a["long_name"], a["group"]) == (ch.units, ch.description, SCALARS)
+        assert a["subsystem"] == ch.panel
     assert ds["heave"].attrs["subsystem"] == "motions"
     assert ds["f_radiation_pitch"].attrs["subsystem"] == "moments"
 
     # Pose at every sample, bit-identical to what hull_pose gives.
-    translation, quaternion = hull_pose(rows[:, rhs.O_HEAVE], rows[:, rhs.O_PITCH])
+    translation, quaternion = hull_pose(rows[:, LAYOUT.out("heave")], rows[:, LAYOUT.out("pitch")])
     pose = np.stack([ds[f"{HULL_POSE}_{f}"].values for f in POSE_FIELDS], axis=1)
     assert ds[f"{HULL_POSE}_tz"].dims == ("time",)
     assert np.array_equal(pose, np.concatenate([translation, quaternion], axis=1))
@@ -443,7 +446,7 @@ def test_run_log_round_trip(run_log):
     every = slice(None, None, 10)
     assert np.array_equal(_ns(ds["time_seal_shape"]), _ns(t[every]))
     shapes = _values(ds, list(SEAL_SHAPE_NAMES))
-    expected = seals.points(rows[every, rhs.O_BOW_IMMERSION], rows[every, rhs.O_BAG_CONTACT])
+    expected = seals.points(rows[every, LAYOUT.out("bow_immersion")], rows[every, LAYOUT.out("bag_contact_length")])
     assert np.array_equal(shapes, expected)
 
     # Diagnostics once per block, with cumulative counters.
@@ -484,26 +487,21 @@ def test_logged_pose_decoded_by_protobuf_puts_the_bow_at_heave_minus_x_pitch(run
     assert {(p.parent_frame_id, p.child_frame_id) for p in decoded} == {("world", "hull")}
     q = np.array([[p.rotation.x, p.rotation.y, p.rotation.z, p.rotation.w] for p in decoded])
     tr = np.array([[p.translation.x, p.translation.y, p.translation.z] for p in decoded])
-    heave, pitch = rows[:, rhs.O_HEAVE], rows[:, rhs.O_PITCH]
+    heave, pitch = rows[:, LAYOUT.out("heave")], rows[:, LAYOUT.out("pitch")]
     for x in (14.0, -14.0):
         point = Rotation.from_quat(q).apply([x, 0.0, 0.0]) + tr
         assert np.allclose(point[:, 2], heave - x * np.sin(pitch), rtol=0, atol=1e-12)
 
 
-def test_log_groups_cover_every_rhs_channel(monkeypatch):
-    groups = log_groups()
-    names, units, extra = groups[SCALARS]
-    assert names == [c[0] for c in rhs.CHANNELS] and units == [c[1] for c in rhs.CHANNELS]
-    assert len(extra["subsystems"].split(",")) == len(names)
-    monkeypatch.setattr(rhs, "CHANNELS", rhs.CHANNELS + (("new_channel", "m", "new"),))
-    with pytest.raises(KeyError, match="new_channel"):
-        log_channels.log_groups()
-
-
-def test_subsystem_panels_hold_every_rhs_channel_once():
-    listed = [ch for _, (_, channels) in SUBSYSTEM_PANELS.items() for ch in channels]
-    assert sorted(listed) == sorted(c[0] for c in rhs.CHANNELS)
-    assert SUBSYSTEMS == {ch: sub for sub, (_, chs) in SUBSYSTEM_PANELS.items() for ch in chs}
+def test_log_groups_cover_every_channel_of_the_layout():
+    names, units, extra = log_groups(LAYOUT.channels, LAYOUT.panel_titles)[SCALARS]
+    assert names == list(LAYOUT.channel_names) and units == [c.units for c in LAYOUT.channels]
+    assert extra["subsystems"].split(",") == [c.panel for c in LAYOUT.channels]
+    titles = json.loads(extra["panel_titles"])
+    # every panel a channel names is titled: the built-in ones and those a subsystem adds
+    assert list(titles) == list(dict.fromkeys(c.panel for c in LAYOUT.channels))
+    assert titles["ride_control"] == LAYOUT.panel_titles["ride_control"]
+    assert all(titles[p] == t for p, t in PANEL_TITLES.items())
 
 
 def test_seal_outline_geometry(ses35):
@@ -578,7 +576,7 @@ def test_rerun_converter_gives_scalars_and_a_moving_hull_frame(run_log, tmp_path
     assert np.array_equal(got, rows)  # Rerun keeps the float64 scalars exactly
     parent, child, translation, quaternion = zip(*(poses[k] for k in _ns(t)))
     assert set(parent) == {"world"} and set(child) == {"hull"}
-    expected_t, expected_q = hull_pose(rows[:, rhs.O_HEAVE], rows[:, rhs.O_PITCH])
+    expected_t, expected_q = hull_pose(rows[:, LAYOUT.out("heave")], rows[:, LAYOUT.out("pitch")])
     # Rerun stores the transform as float32.
     assert np.allclose(np.array(translation), expected_t, rtol=1e-6, atol=1e-7)
     assert np.allclose(np.array(quaternion), expected_q, rtol=1e-6, atol=1e-7)

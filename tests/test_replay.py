@@ -15,8 +15,8 @@ import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
 
-from ses_sim import replay, rhs, waves
-from ses_sim.log_channels import SCALARS, SEAL_SHAPE, SEAL_SHAPE_NAMES, SUBSYSTEM_PANELS, SUBSYSTEMS, SealGeometry
+from ses_sim import replay, waves
+from ses_sim.log_channels import PANEL_TITLES, SCALARS, SEAL_SHAPE, SEAL_SHAPE_NAMES, SealGeometry
 from ses_sim.config import load_vessel
 from ses_sim.equilibrium import solve_equilibrium
 from ses_sim.mcap_log import read_log
@@ -25,6 +25,9 @@ from ses_sim.run import RunOptions, simulate
 
 DURATION_S = 6.0
 WAVE = dict(height_m=0.6, period_s=3.0)
+#: the ses35 layout: the channels a run logs and the panels they declare
+LAYOUT = assemble(load_vessel("ses35")).layout
+PANELS = list(dict.fromkeys([*PANEL_TITLES, *(c.panel for c in LAYOUT.channels)]))
 
 
 @pytest.fixture(scope="module")
@@ -89,9 +92,9 @@ def test_rrd_has_the_entities_and_one_recording(rrd, run_log):
              "/world/bow_gap", "/world/stern_gap"}
     assert scene <= entities
     ds = read_log(run_log[0], groups=[SCALARS])
-    # Grouped as the log says, which is the table of log_channels.
-    assert all(ds[name].attrs["subsystem"] == SUBSYSTEMS[name] for name in rhs.CHANNEL_NAMES)
-    plots = {f"/plots/{ds[name].attrs['subsystem']}/{name}" for name in rhs.CHANNEL_NAMES}
+    # Grouped as the log says, which is the panel each subsystem declares for its channel.
+    assert all(ds[c.name].attrs["subsystem"] == c.panel for c in LAYOUT.channels)
+    plots = {f"/plots/{ds[name].attrs['subsystem']}/{name}" for name in LAYOUT.channel_names}
     assert plots <= entities
     # Every channel of the run has a subsystem of its own (none falls into "other").
     assert not any(e.startswith("/plots/other/") for e in entities)
@@ -112,7 +115,7 @@ def test_rrd_has_the_default_blueprint(rrd, vessel):
             (position,) = batch.column("EyeControls3D:position").to_pylist()[0]
             (target,) = batch.column("EyeControls3D:look_target").to_pylist()[0]
             eyes.append((position, target))
-    expected = {"world": "3D"} | {f"plots/{s}": "TimeSeries" for s in SUBSYSTEM_PANELS}
+    expected = {"world": "3D"} | {f"plots/{s}": "TimeSeries" for s in PANELS}
     assert views == expected
     # The 3-D camera looks forward along the cushion from astern, below the wet deck
     # (from above it the deck hides the bag) and inboard of the hulls (from outside
@@ -240,7 +243,7 @@ def test_unmatched_sea_falls_back_to_the_logged_points(run_log, vessel, tmp_path
 def test_live_rerun_saves_the_blocks_it_is_sent(run_log, vessel, tmp_path):
     _, result = run_log
     ds = result.traces
-    rows = np.column_stack([ds[name].values for name in rhs.CHANNEL_NAMES])
+    rows = np.column_stack([ds[name].values for name in LAYOUT.channel_names])
     t = ds["time"].values
     path = tmp_path / "live.rrd"
     equilibrium = solve_equilibrium(assemble(vessel))
@@ -321,10 +324,11 @@ def test_seal_outlines_are_the_logged_seal_shape(rrd, run_log, vessel):
 def test_plots_follow_the_subsystems_of_the_log(run_log, vessel, tmp_path):
     ds = read_log(run_log[0], groups=[SCALARS])
     ds["p_bag"].attrs["subsystem"] = "bag_air"  # the log's grouping wins over the table
-    del ds["heave"].attrs["subsystem"]  # none in the log: log_channels.SUBSYSTEMS
+    del ds["pitch"].attrs["subsystem"]  # none in the log: "other"
     ds["extra"] = ds["heave"].copy()
-    ds["extra"].attrs = {"units": "m"}  # in neither: "other"
-    assert replay._subsystems_of(ds) == [*SUBSYSTEM_PANELS, "bag_air", "other"]
+    ds["extra"].attrs = {"units": "m"}  # none either: "other"
+    # built-in panels first, then the others in order of appearance (p_bag precedes the valves)
+    assert replay._subsystems_of(ds) == [*PANEL_TITLES, "bag_air", "ride_control", "other"]
     path = tmp_path / "grouped.rrd"
     rec = rr.RecordingStream(replay.APPLICATION_ID)
     rec.save(path)
@@ -332,5 +336,5 @@ def test_plots_follow_the_subsystems_of_the_log(run_log, vessel, tmp_path):
     rec.flush()
     rec.disconnect()
     entities = {c.entity_path for c in _chunks(path)}
-    assert {"/plots/bag_air/p_bag", "/plots/motions/heave", "/plots/other/extra"} <= entities
+    assert {"/plots/bag_air/p_bag", "/plots/motions/heave", "/plots/other/pitch", "/plots/other/extra"} <= entities
     assert "/plots/pressures/p_bag" not in entities

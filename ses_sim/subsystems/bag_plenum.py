@@ -6,20 +6,18 @@ between bag and cushion at the density of the side the air leaves.
 
 from __future__ import annotations
 
-from numba import njit
-
 from ..plenum import air_density, excess_pressure, orifice_flow
-from ..subsystem import Channel, Contribution, Stage, State, Subsystem, Unknown
+from ..subsystem import Channel, Contribution, Stage, State, Subsystem, Unknown, kernel
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def bag_air(p_ambient: float, rho_air: float, kappa: float, air_mass: float, volume: float) -> tuple[float, float]:
     """(density [kg/m³], excess pressure [Pa]) of the bag."""
     rho = air_mass / volume
     return rho, excess_pressure(rho, p_ambient, rho_air, kappa)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def feed_holes(area: float, c_d: float, p_bag: float, p_cushion: float, rho_bag: float,
                rho_cushion: float) -> tuple[float, float]:
     """Bag-to-cushion flow through the feed holes: (volume flow [m³/s], mass flow [kg/s])."""

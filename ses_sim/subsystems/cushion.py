@@ -13,21 +13,18 @@ cushion's outflow density.
 
 from __future__ import annotations
 
-from numba import njit
-
-from ..assembly import Limit
 from ..errors import EquilibriumError
 from ..plenum import air_density, excess_pressure
-from ..subsystem import Channel, Contribution, Stage, State, Subsystem, Unknown, WaveTerm
+from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, Unknown, WaveTerm, kernel
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def outflow_mass(rho_outflow: float, q_outflow: float) -> float:
     """Mass flow [kg/s] of the summed cushion-to-atmosphere volume flow at the outflow density."""
     return rho_outflow * q_outflow
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def cushion_air(x_aft: float, x_bow_edge: float, beam: float, wet_deck: float, depression: float,
                 v_min: float, p_ambient: float, rho_air: float, kappa: float, x_fwd: float, z3: float,
                 z5: float, wave_integral: float, wave_bow: float, bag_volume_taken: float,

@@ -8,13 +8,11 @@ plenum's air). The characteristic, fan laws and extrapolation are in
 
 from __future__ import annotations
 
-from numba import njit
-
 from ..plenum import fan_flow, fan_table
-from ..subsystem import Contribution, Stage, Subsystem
+from ..subsystem import Contribution, Stage, Subsystem, kernel
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def fan(P, offset: int, n_points: float, rpm_ratio: float, from_atmosphere: float, rho_air: float,
         p_to: float, rho_to: float, p_cushion: float, rho_cushion: float) -> tuple[float, float]:
     """(volume flow [m³/s at inlet density], mass flow [kg/s]) into the fed plenum."""

@@ -9,12 +9,11 @@ then, and zero with the hull hydrodynamics switched off).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from ..subsystem import Channel, Contribution, Stage, Subsystem
+from ..subsystem import Channel, Contribution, Stage, Subsystem, kernel
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def hull_restoring(buoyancy0: float, moment0: float, c0: float, c1: float, c2: float, c3: float,
                    heave: float, pitch: float) -> tuple[float, float]:
     """Buoyancy force [N] and pitch moment [N m] at the motions from equilibrium (C row-major)."""

@@ -15,12 +15,11 @@ mass side). The memory comes one of two ways, each zero when the other is used:
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from ..subsystem import Channel, Contribution, Stage, Subsystem
+from ..subsystem import Channel, Contribution, Stage, Subsystem, kernel
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def radiation_force(memory_history, h_mem: float, radiation_ss, y, dy, offset: int,
                     k0: float, k1: float, k2: float, k3: float, b0: float, b1: float, b2: float, b3: float,
                     c0: float, c1: float, c2: float, c3: float, heave: float, pitch: float,

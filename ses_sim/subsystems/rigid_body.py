@@ -10,17 +10,15 @@ bow down positive; the vertical motion of a hull point at x is ``η3 − x η5``
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from ..assembly import Limit
-from ..subsystem import Channel, Contribution, Stage, State, Subsystem, Unknown, WaveTerm
+from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, Unknown, WaveTerm, kernel
 
 #: the run stops when the motions leave this range
 MAX_HEAVE_M = 20.0
 MAX_PITCH_RAD = 0.5
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def pose(z3_eq: float, z5_eq: float, weight: float, mg_zg: float, heave: float,
          pitch: float) -> tuple[float, float, float, float]:
     """Heave and trim from the design waterline, and the gravity force and moment.
@@ -32,7 +30,7 @@ def pose(z3_eq: float, z5_eq: float, weight: float, mg_zg: float, heave: float,
     return z3_eq + heave, z5, -weight, mg_zg * z5
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def dynamics(m0: float, m1: float, m2: float, m3: float, x_bow_m: float, x_stern_m: float,
              force_heave: float, force_pitch: float) -> tuple[float, float, float, float, float]:
     """Accelerations from ``(M + A∞)⁻¹`` (entries m0..m3, row-major) and the summed forces.

@@ -19,13 +19,11 @@ run is the valve-less run exactly. The valve's states are its two filters and it
 
 from __future__ import annotations
 
-from numba import njit
-
 from ..plenum import orifice_flow
-from ..subsystem import Channel, Contribution, Stage, State, Subsystem
+from ..subsystem import Channel, Contribution, Stage, State, Subsystem, kernel
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def vent_valve(enabled: float, x_m: float, max_area: float, bias_area: float, c_d: float,
                pressure_gain: float, acceleration_gain: float, washout_s: float, acc_filter_s: float,
                actuator_s: float, rate_limit: float, p_cushion: float, rho_outflow: float,
