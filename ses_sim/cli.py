@@ -53,6 +53,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--initial-heave", type=float, default=0.0, help="free-decay start: heave offset [m], up positive")
     r.add_argument("--initial-pitch", type=float, default=0.0, help="free-decay start: pitch offset [deg], bow down positive")
     r.add_argument("--no-memory", action="store_true", help="switch off the radiation memory")
+    r.add_argument("--ride-control", choices=["on", "off"], default=None,
+                   help="ride-control vent valves on, or off (held shut); default: as the vessel file says")
     r.add_argument("--rerun", nargs="?", const="auto", choices=["spawn", "save"], default=None,
                    help="send the run to a Rerun viewer as it goes (spawn), or save a .rrd beside the MCAP "
                    "(save); without a value: spawn where there is a display, else save")
@@ -110,6 +112,12 @@ def _cmd_run(args) -> int:
         if args.speed_kn < 0:
             raise ConfigError("--speed-kn: must be >= 0 (head seas only; give a positive speed)")
         vessel = vessel.model_copy(update={"operation": vessel.operation.model_copy(update={"speed_kn": args.speed_kn})})
+    if args.ride_control is not None:
+        if args.ride_control == "on" and not vessel.ride_control.valves:
+            raise ConfigError(f"--ride-control on: {vessel.name} has no vent valves: add [[ride_control.valves]] "
+                              "to the vessel file")
+        vessel = vessel.model_copy(update={"ride_control": vessel.ride_control.model_copy(
+            update={"enabled": args.ride_control == "on"})})
     for name in ("duration", "dt", "log_rate"):
         if not getattr(args, name) > 0:
             raise ConfigError(f"--{name.replace('_', '-')}: must be positive")
