@@ -310,7 +310,7 @@ def child_long(out_path: str, duration: str, repeats: str) -> None:
     """
     t0 = time.perf_counter()
     import ses_sim.run as run_mod
-    from ses_sim.rhs import N_OUT
+    from ses_sim.model import assemble
 
     t_import = time.perf_counter() - t0
     duration_s = float(duration)
@@ -365,7 +365,7 @@ def child_long(out_path: str, duration: str, repeats: str) -> None:
         "n_wave_components": int(sea.n_components),
         "import_s": t_import, "first_call_s": t_first, "sea_components_s": t_sea, **best,
         "wave_table_mb": table_bytes[0] / 1e6, "velocity_mb": (n_steps + 1) * 2 * 8 / 1e6,
-        "log_rows_mb": (n_steps // log_every + 1) * N_OUT * 8 / 1e6,
+        "log_rows_mb": (n_steps // log_every + 1) * assemble(v).layout.n_out * 8 / 1e6,
         "rss_after_warmup_mb": rss_before, "peak_rss_mb": peak,
         "us_per_step": 1e6 * best["integration_s"] / n_steps, "fit_one_thread_s": fit_1,
     }))
