@@ -9,10 +9,18 @@ import pytest
 from scipy import integrate, signal
 
 from ses_sim import waves
+from ses_sim.subsystem import WaveTerm
 
 G = 9.81
 X_POINTS = {"cg": 0.0, "bow_seal": 14.0, "stern_seal": -13.0}
 CUSHION = (-13.0, 14.0, 7.5)  # x_aft, x_fwd, beam [m]
+TERMS = (
+    *(WaveTerm(f"zeta_{k}", "elevation", x_m=x) for k, x in X_POINTS.items()),
+    WaveTerm("cushion_integral", "area_integral", x_aft_m=CUSHION[0], x_fwd_m=CUSHION[1], beam_m=CUSHION[2]),
+    WaveTerm("f_exc_heave", "excitation", dof=0),
+    WaveTerm("f_exc_pitch", "excitation", dof=1),
+)
+COL = {t.name: i for i, t in enumerate(TERMS)}
 
 
 def _moments(spectrum, orders=(0, 2)):
@@ -229,19 +237,33 @@ def _excitation(comps):
 
 def test_wave_table_layout():
     comps = _sea()
-    table = waves.wave_table(comps, 10.0, 0.01, 50, X_POINTS, CUSHION, None, 0.0)
-    assert table.columns.shape == (101, waves.N_WAVE_COLUMNS)
+    table = waves.wave_table(comps, 10.0, 0.01, 50, TERMS, None, 0.0)
+    assert table.columns.shape == (101, waves.PHASOR_GROUP)
     assert table.columns.dtype == np.float64 and table.columns.flags.c_contiguous
     np.testing.assert_array_equal(table.time, np.arange(101) * 0.005)
-    names = [n for n in dir(waves) if n.startswith("W_")]
-    for name in names:
-        assert waves.WAVE_COLUMNS[getattr(waves, name)] == name[2:].lower()
-    assert len(names) == len(waves.WAVE_COLUMNS)
-    assert np.all(table.columns[:, [waves.W_F_EXC_HEAVE, waves.W_F_EXC_PITCH]] == 0.0)
-    calm = waves.wave_table(waves.calm(), 10.0, 0.01, 5, X_POINTS, CUSHION, None, 2.0)
+    assert np.all(table.columns[:, [COL["f_exc_heave"], COL["f_exc_pitch"]]] == 0.0)  # no excitation given
+    calm = waves.wave_table(waves.calm(), 10.0, 0.01, 5, TERMS, None, 2.0)
     assert np.all(calm.columns == 0.0)
-    with pytest.raises(ValueError):
-        waves.wave_table(comps, 10.0, 0.01, 5, {"cg": 0.0, "bow_seal": 1.0}, CUSHION, None, 0.0)
+    with pytest.raises(ValueError, match="rectangle"):
+        waves.wave_table(comps, 10.0, 0.01, 5, (WaveTerm("c", "area_integral", x_aft_m=1.0, x_fwd_m=0.0,
+                                                         beam_m=1.0),), None, 0.0)
+    with pytest.raises(ValueError, match="kind"):
+        waves.wave_table(comps, 10.0, 0.01, 5, (WaveTerm("c", "slope", x_m=1.0),), None, 0.0)
+
+
+def test_wave_table_takes_any_number_of_terms():
+    """More terms than one pass sums: groups of six, each column as if alone."""
+    comps = _sea()
+    extra = tuple(WaveTerm(f"zeta_{i}", "elevation", x_m=-10.0 + 3.0 * i) for i in range(8))
+    table = waves.wave_table(comps, 12.0, 0.02, 600, TERMS + extra, _excitation(comps), 3.0)
+    assert table.columns.shape == (1201, 3 * waves.PHASOR_GROUP)  # 14 terms, padded to 18
+    alone = waves.wave_table(comps, 12.0, 0.02, 600, TERMS, _excitation(comps), 3.0)
+    assert np.array_equal(table.columns[:, : len(TERMS)], alone.columns[:, : len(TERMS)])
+    for i, term in enumerate(extra):
+        direct = waves.elevation(comps, term.x_m, table.time, 12.0, 3.0)
+        err = np.max(np.abs(table.columns[:, len(TERMS) + i] - direct)) / np.max(np.abs(direct))
+        assert err < 1e-9
+    assert np.all(table.columns[:, len(TERMS) + len(extra):] == 0.0)  # the padding
 
 
 @pytest.mark.parametrize("speed", [0.0, 15.0])
@@ -249,17 +271,17 @@ def test_wave_table_matches_direct_sum(speed):
     comps = _sea()
     exc = _excitation(comps)
     n_steps = 3000  # 6001 rows: many phasor re-normalisation blocks
-    table = waves.wave_table(comps, speed, 0.02, n_steps, X_POINTS, CUSHION, exc, 7.0)
+    table = waves.wave_table(comps, speed, 0.02, n_steps, TERMS, exc, 7.0)
     t = table.time
     r = waves.ramp(t, 7.0)[0]
-    for col, key in ((waves.W_ZETA_CG, "cg"), (waves.W_ZETA_BOW_SEAL, "bow_seal"),
-                     (waves.W_ZETA_STERN_SEAL, "stern_seal")):
-        direct = waves.elevation(comps, X_POINTS[key], t, speed, 7.0)
+    for key, x in X_POINTS.items():
+        col = COL[f"zeta_{key}"]
+        direct = waves.elevation(comps, x, t, speed, 7.0)
         err = np.max(np.abs(table.columns[:, col] - direct)) / np.max(np.abs(direct))
         assert err < 1e-9
     phase = np.outer(t, waves.encounter_frequency(comps, speed)) + comps.phase
     phasors = comps.amplitude * np.exp(1j * phase)
-    for col, dof in ((waves.W_F_EXC_HEAVE, 0), (waves.W_F_EXC_PITCH, 1)):
+    for col, dof in ((COL["f_exc_heave"], 0), (COL["f_exc_pitch"], 1)):
         direct = r * np.real(phasors @ exc[:, dof])
         err = np.max(np.abs(table.columns[:, col] - direct)) / np.max(np.abs(direct))
         assert err < 1e-9
@@ -268,14 +290,14 @@ def test_wave_table_matches_direct_sum(speed):
 def test_cushion_integral_vs_quadrature():
     comps = _sea()
     speed = 15.0
-    table = waves.wave_table(comps, speed, 0.05, 400, X_POINTS, CUSHION, None, 5.0)
+    table = waves.wave_table(comps, speed, 0.05, 400, TERMS, None, 5.0)
     x_aft, x_fwd, beam = CUSHION
     nodes, weights = np.polynomial.legendre.leggauss(200)
     x = 0.5 * (x_fwd - x_aft) * nodes + 0.5 * (x_fwd + x_aft)
     rows = np.arange(0, 801, 37)
     zeta = waves.elevation(comps, x[None, :], table.time[rows, None], speed, 5.0)
     quad = beam * 0.5 * (x_fwd - x_aft) * zeta @ weights
-    got = table.columns[rows, waves.W_CUSHION_INTEGRAL]
+    got = table.columns[rows, COL["cushion_integral"]]
     assert np.max(np.abs(got - quad)) < 1e-9 * np.max(np.abs(quad))
 
 
@@ -283,23 +305,22 @@ def test_cushion_integral_long_wave_limit():
     """k → 0: the water under the cushion heaves as a whole, ∬ζ dS = B L ζ."""
     comps = waves.WaveComponents(omega=np.array([0.8]), amplitude=np.array([0.4]),
                                  phase=np.array([1.0]), wavenumber=np.array([0.0]))
-    table = waves.wave_table(comps, 5.0, 0.1, 100, X_POINTS, CUSHION, None, 0.0)
+    table = waves.wave_table(comps, 5.0, 0.1, 100, TERMS, None, 0.0)
     x_aft, x_fwd, beam = CUSHION
-    np.testing.assert_allclose(table.columns[:, waves.W_CUSHION_INTEGRAL],
-                               beam * (x_fwd - x_aft) * table.columns[:, waves.W_ZETA_CG],
+    np.testing.assert_allclose(table.columns[:, COL["cushion_integral"]],
+                               beam * (x_fwd - x_aft) * table.columns[:, COL["zeta_cg"]],
                                rtol=1e-12, atol=1e-12)
 
 
 def test_ramp():
     comps = waves.regular(1.0, 10.0)
     ramp_s = 5.0
-    table = waves.wave_table(comps, 0.0, 0.01, 1000, X_POINTS, CUSHION,
-                             np.array([[1e5 + 0j, 2e5 + 0j]]), ramp_s)
+    table = waves.wave_table(comps, 0.0, 0.01, 1000, TERMS, np.array([[1e5 + 0j, 2e5 + 0j]]), ramp_s)
     assert np.all(table.columns[0] == 0.0)
     r, rdot = waves.ramp(table.time, ramp_s)
     assert r[0] == 0.0 and r[-1] == 1.0 and rdot[-1] == 0.0
     assert waves.ramp(2.5, ramp_s)[1] == pytest.approx(math.pi / 10.0)
     # after the ramp the table equals the un-ramped direct sum
     after = table.time > ramp_s
-    np.testing.assert_allclose(table.columns[after, waves.W_ZETA_CG],
+    np.testing.assert_allclose(table.columns[after, COL["zeta_cg"]],
                                waves.elevation(comps, 0.0, table.time[after], 0.0), atol=1e-12)
