@@ -159,7 +159,7 @@ def replay(path: Path, tmp: Path) -> dict:
 def run(quick: bool) -> dict:
     from mcap.reader import make_reader
 
-    from ses_sim.config import load_vessel, vessel_toml_text
+    from ses_sim.config import load_vessel, resolved_toml
     from ses_sim.log_channels import SealGeometry
     from ses_sim.mcap_log import read_log
 
@@ -169,7 +169,7 @@ def run(quick: bool) -> dict:
     vessel = load_vessel("ses35")
     seals = SealGeometry.from_vessel(vessel)
     # The vessel record as the run writes it, so that the replay can rebuild the scene.
-    metadata = {"vessel": {"name": vessel.name, "toml": vessel_toml_text(vessel)},
+    metadata = {"vessel": {"name": vessel.name, "toml": resolved_toml(vessel)},
                 "run": {"bench": "bench_log"}}
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)

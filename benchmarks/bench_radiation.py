@@ -3,7 +3,7 @@
 The ``hydro.radiation`` setting of a vessel chooses how the Cummins memory
 ``∫ K(t−τ) η̇(τ) dτ`` is integrated: a trapezoid sum over the whole kernel window at
 every Runge–Kutta stage (``"convolution"``), or extra states fitted to the BEM
-A(ω), B(ω) (``"state-space"``, :func:`hydro.state_space.fit_radiation`). This
+A(ω), B(ω) (``"state-space"``, :func:`ses_sim.hydro.state_space.fit_radiation`). This
 script measures, on ses35 (RK4, dt = 0.005 s, logged at 100 Hz):
 
 1. the per-step cost and the integration time of the same JONSWAP run (Hs 0.5 m,
@@ -168,8 +168,8 @@ def measure_runs(duration_s: float, repeats: int) -> dict:
 # --------------------------------------------------------------------------- 2. build and fit
 def measure_build(speeds_kn: tuple[float, ...], repeats: int) -> dict:
     """Kernel-build and state-space fit times at each speed, and what the fit chose."""
-    from hydro.forward_speed import apply_forward_speed
-    from hydro.state_space import fit_radiation
+    from ses_sim.hydro.forward_speed import apply_forward_speed
+    from ses_sim.hydro.state_space import fit_radiation
     from ses_sim.equilibrium import solve_equilibrium
     from ses_sim.hull import (
         DOFS,
@@ -354,7 +354,7 @@ def child_long(out_path: str, duration: str, repeats: str) -> None:
             best = run
     peak = _rss_mb()
     # the fit alone on one BLAS thread, to compare with section 2 (default threads)
-    from hydro.forward_speed import apply_forward_speed
+    from ses_sim.hydro.forward_speed import apply_forward_speed
     from ses_sim.hull import load_hull_hydrodynamics, radiation_system_matrix
 
     eq = run_mod.solve_equilibrium(run_mod.assemble(v))

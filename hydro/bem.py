@@ -2,19 +2,19 @@
 
 The default, :func:`solve_demihull`, solves one demi-hull alone and multiplies
 its coefficients by the number of hulls: at speed the hulls do not interact
-(DESIGN.md §2), and the joined zero-speed twin-hull solve has gap resonances
+(docs/model.md, BEM data), and the joined zero-speed twin-hull solve has gap resonances
 that spoil the kernels (§10). :func:`solve_twin_hulls` solves both hulls
 jointly, each with its own lid, for low speed and zero-speed structures.
 
 Both refuse (or, on request, drop) frequencies the mesh does not resolve
-(longest panel edge <= λ/8, :func:`hydro.mesh.resolution_report`), and can
-reuse an earlier identical run from the cache of :mod:`hydro.cache`.
+(longest panel edge <= λ/8, :func:`ses_sim.hydro.mesh.resolution_report`), and can
+reuse an earlier identical run from the cache of :mod:`ses_sim.hydro.cache`.
 """
 
 from __future__ import annotations
 
+import logging
 import os
-import sys
 from typing import Literal, Sequence
 
 import numpy as np
@@ -29,9 +29,11 @@ from .hydrostatics import hull_hydrostatics
 from .mesh import (HullShape, demihull_lid, demihull_mesh, resolution_report,
                    resolved_omega_max, twin_hull_mesh)
 
+LOG = logging.getLogger(__name__)
+
 #: Capytaine's wave direction for head seas (waves travelling towards -x).
 HEAD_SEAS = np.pi
-#: Rotation centre of the rigid-body DOFs [m]: the origin of DESIGN.md §1.
+#: Rotation centre of the rigid-body DOFs [m]: the origin of docs/model.md (Conventions).
 ROTATION_CENTER = (0.0, 0.0, 0.0)
 
 
@@ -76,7 +78,7 @@ def solve_body(mesh: AbstractMesh, lid_mesh: AbstractMesh | None, omega_rad_s: n
     progress : bool
         Show a progress bar over the frequencies (and a line on a cache hit).
     cache : bool or path, optional
-        Reuse or store the result in the BEM cache (:mod:`hydro.cache`): False
+        Reuse or store the result in the BEM cache (:mod:`ses_sim.hydro.cache`): False
         (default) for none, True for ``$SES_SIM_CACHE`` or
         ``~/.cache/ses-sim/bem``, or a directory.
 
@@ -101,8 +103,7 @@ def solve_body(mesh: AbstractMesh, lid_mesh: AbstractMesh | None, omega_rad_s: n
                             solver_settings=solver.exportable_settings)
         cached = load_cached(directory, key)
         if cached is not None:
-            if progress:
-                print(f"BEM cache hit: {directory / key}.nc", file=sys.stderr)
+            LOG.info("BEM cache hit: %s.nc", directory / key)
             return cached
     common = dict(body=body, rho=rho, g=g)
     results = []
@@ -140,8 +141,7 @@ def _solve_meshes(mesh: AbstractMesh, lid_mesh: AbstractMesh | None, omega: np.n
     # larger than the target size.
     report = resolution_report(mesh, omega, g, lid_mesh=lid_mesh)
     summary = report.attrs["summary"]
-    if progress:
-        print(summary, file=sys.stderr)
+    LOG.info("%s", summary)
     actual = float(report.max_panel_size)
     if not report.resolved.all():
         if unresolved == "raise" or not report.resolved.any():
@@ -195,7 +195,7 @@ def solve_demihull(length_m: float, beam_m: float, draft_m: float, trim_rad: flo
     raw_path : path, optional
         Also write Capytaine's raw dataset (one hull) there as NetCDF.
     shape : {"box", "wigley"}, optional
-        Hull shape (:func:`hydro.mesh.demihull_mesh`).
+        Hull shape (:func:`ses_sim.hydro.mesh.demihull_mesh`).
     unresolved : {"raise", "drop"}, optional
         For frequencies above what the mesh resolves: raise ValueError, or
         solve only the resolved ones (ValueError if none is).
@@ -205,7 +205,7 @@ def solve_demihull(length_m: float, beam_m: float, draft_m: float, trim_rad: flo
     Returns
     -------
     xarray.Dataset
-        Our data model (see ``hydro.dataset``), with buoyancy-only hydrostatics
+        Our data model (see ``ses_sim.hydro.dataset``), with buoyancy-only hydrostatics
         integrated exactly on the mesh. Attrs add ``hull_shape``,
         ``hull_model``, ``length_m``, ``beam_m``, ``panel_size_m`` (longest
         edge actually built), ``omega_resolved_max`` [rad/s] and
@@ -219,7 +219,7 @@ def solve_demihull(length_m: float, beam_m: float, draft_m: float, trim_rad: flo
         mesh, lid_mesh, omega, rho=rho, g=g, multiplier=n_hulls, n_hulls=n_hulls,
         draft_m=draft_m, trim_rad=trim_rad, unresolved=unresolved, progress=progress,
         cache=cache, raw_path=raw_path,
-        source=f"hydro.bem.solve_demihull: {shape} {length_m} x {beam_m} x {draft_m} m",
+        source=f"ses_sim.hydro.bem.solve_demihull: {shape} {length_m} x {beam_m} x {draft_m} m",
         attrs=dict(length_m=float(length_m), beam_m=float(beam_m), hull_shape=shape,
                    hull_model=f"one demi-hull solved alone, times {n_hulls} "
                               "(hull interaction neglected)"))
@@ -235,7 +235,7 @@ def solve_twin_hulls(length_m: float, beam_m: float, draft_m: float, trim_rad: f
 
     For low speed and zero-speed structures only: at speed, use
     :func:`solve_demihull`, since the joined zero-speed solve shows gap
-    resonances that do not exist at speed (DESIGN.md §2, §10). Each hull has
+    resonances that do not exist at speed (docs/model.md, BEM data). Each hull has
     its own lid inside its waterplane; the free surface of the gap (the
     cushion) stays free.
 
@@ -259,14 +259,14 @@ def solve_twin_hulls(length_m: float, beam_m: float, draft_m: float, trim_rad: f
     omega = _check_omega(omega_rad_s)
     mesh = twin_hull_mesh(demihull_mesh(length_m, beam_m, draft_m, panel_size_m, trim_rad,
                                         shape=shape), spacing_m)
-    # Lids per hull (DESIGN.md §10: generate_lid on the joined mesh spans the gap).
+    # Lids per hull (docs/model.md, BEM data: generate_lid on the joined mesh spans the gap).
     lid_mesh = twin_hull_mesh(demihull_lid(length_m, beam_m, draft_m, panel_size_m, trim_rad,
                                            shape=shape), spacing_m) if lid else None
     return _solve_meshes(
         mesh, lid_mesh, omega, rho=rho, g=g, multiplier=1, n_hulls=2,
         draft_m=draft_m, trim_rad=trim_rad, unresolved=unresolved, progress=progress,
         cache=cache, raw_path=raw_path,
-        source=(f"hydro.bem.solve_twin_hulls: 2 {shape} hulls {length_m} x {beam_m} x "
+        source=(f"ses_sim.hydro.bem.solve_twin_hulls: 2 {shape} hulls {length_m} x {beam_m} x "
                 f"{draft_m} m, spacing {spacing_m} m"),
         attrs=dict(length_m=float(length_m), beam_m=float(beam_m), hull_shape=shape,
                    spacing_m=float(spacing_m),

@@ -14,7 +14,7 @@ file is; with nothing changed, it should be skipped. The key is a sha256 over:
   frequency or the stored layout changes.
 
 What is stored is Capytaine's own dataset (one body, ``e^{-iωt}``), not our
-converted data model: a change in :mod:`hydro.dataset` then applies to cached
+converted data model: a change in :mod:`ses_sim.hydro.dataset` then applies to cached
 results too, instead of being hidden behind stale files.
 
 Files are ``<key>.nc`` in the cache directory, written atomically (temporary

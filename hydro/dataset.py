@@ -1,7 +1,7 @@
 """The internal hydrodynamic data model, its validation, conversion and NetCDF I/O.
 
 Our dataset (see :func:`from_capytaine`) holds zero-speed linear coefficients
-in the body frame of DESIGN.md §1, with complex amplitudes in ``e^{+iωt}``.
+in the body frame of docs/model.md (Conventions), with complex amplitudes in ``e^{+iωt}``.
 Excitation is per unit wave amplitude of the head-sea incident wave
 ``ζ = Re{a e^{i(ωt + kx)}}`` (waves travelling towards -x), phase referenced
 at x = 0.
@@ -118,7 +118,7 @@ def from_capytaine(cpt_ds: xr.Dataset, n_hulls: int = 1,
         gives ``added_mass_inf``.
     n_hulls : int, optional
         Every coefficient is multiplied by this (identical hulls at the same x,
-        interaction neglected, DESIGN.md §2).
+        interaction neglected, docs/model.md, BEM data).
     dofs : sequence of str, optional
         DOFs to keep, in this order.
     hydrostatic_stiffness : (n_dof, n_dof) array, optional
@@ -177,7 +177,7 @@ def from_capytaine(cpt_ds: xr.Dataset, n_hulls: int = 1,
     for given, needed in ((hydrostatic_stiffness, "hydrostatic_stiffness"), (displaced_volume, "disp_mass")):
         if given is None and needed not in cpt_ds:
             raise ValueError(f"Capytaine dataset has no '{needed}'; pass it to from_capytaine "
-                             "(e.g. from hydro.hydrostatics.hull_hydrostatics)")
+                             "(e.g. from ses_sim.hydro.hydrostatics.hull_hydrostatics)")
     if hydrostatic_stiffness is None:
         hydrostatic_stiffness = _select_dofs(cpt_ds["hydrostatic_stiffness"], dofs) \
             .transpose(*MATRIX_DIMS).values
@@ -228,7 +228,7 @@ def validate_hydro(ds: xr.Dataset, dofs: Sequence[str] = DEFAULT_DOFS) -> xr.Dat
                 "hydrostatic_stiffness", "displaced_volume")
     for name in required:
         if name not in ds:
-            hint = (" (solve omega=inf directly, e.g. hydro.bem.solve_demihull)"
+            hint = (" (solve omega=inf directly, e.g. ses_sim.hydro.bem.solve_demihull)"
                     if name == "added_mass_inf" else " (rebuild the hydro file)")
             raise ValueError(f"hydro dataset is missing variable '{name}'{hint}")
     for dim in MATRIX_DIMS:

@@ -5,11 +5,11 @@ with zero-speed panel results: the zero-speed coefficients are taken at the
 encounter frequency ω and the strip-theory speed terms of STF are added. It
 neglects the steady wave field, the m-terms of the real steady flow (only the
 uniform stream -U x̂ is kept), transom end terms and hull interaction
-(DESIGN.md §2). Heave and pitch only.
+(docs/model.md, Radiation). Heave and pitch only.
 
 Sign convention and derivation
 ------------------------------
-Ours (DESIGN.md §1): x forward, z up, pitch η5 the right-handed rotation about
+Ours (docs/model.md, Conventions): x forward, z up, pitch η5 the right-handed rotation about
 +y, i.e. **positive bow down**, the vertical displacement of a hull point is
 ``η3 - x η5``; complex amplitudes ``e^{+iωt}``; U > 0 ahead (+x). STF and
 Faltinsen's *Sea Loads* use the same axes, the same pitch sense and the same
@@ -44,7 +44,7 @@ where the water streams past at -U x̂:
 Split into the Cummins form
 ---------------------------
 With ``A(ω) = A∞ - C∞/ω² - (1/ω)∫K sin ωt dt`` and ``B(ω) = B∞ + ∫K cos ωt dt``
-(DESIGN.md §2), per speed term (3-D body, deep water: B33⁰ → 0 faster than ω²
+(docs/model.md, Radiation), per speed term (3-D body, deep water: B33⁰ → 0 faster than ω²
 as ω → 0, and B33⁰ → 0 as ω → ∞):
 
 - ``-U B33⁰/ω²`` in A35 (and + in A53): decays at both ends; no A∞, no C∞.
@@ -52,7 +52,7 @@ as ω → 0, and B33⁰ → 0 as ω → ∞):
   ``B∞,35 = +U A33∞``, ``B∞,53 = -U A33∞``; the remainder U(A33⁰ - A33∞)
   decays like ω⁻² and its kernel is ``U ∫₀ᵗ K33 dτ``.
 - ``U² B33⁰/ω²`` in B55: decays at both ends; no B∞.
-- ``U² A33⁰/ω²`` in A55: a stiffness. DESIGN.md §2 writes
+- ``U² A33⁰/ω²`` in A55: a stiffness. The textbook split writes
   ``C∞,55 = -U² A33∞`` and leaves ``U²(A33⁰ - A33∞)/ω²`` to the kernel. But the
   kernel from B - B∞ is the cosine transform of ``U² B33⁰/ω²``, whose sine
   transform gives ``U²(A33⁰ - A33(0))/ω²`` (Kramers-Kronig), not
@@ -166,7 +166,7 @@ def apply_forward_speed(ds: xr.Dataset, speed_m_s: float,
     Parameters
     ----------
     ds : xarray.Dataset
-        Zero-speed dataset in our data model (``hydro.dataset``), DOFs Heave
+        Zero-speed dataset in our data model (``ses_sim.hydro.dataset``), DOFs Heave
         and Pitch, with ``froude_krylov`` (the speed term acts on the
         diffraction part of the excitation only).
     speed_m_s : float
@@ -263,7 +263,7 @@ def forward_speed_kernels(ds: xr.Dataset, speed_m_s: float, t_s: np.ndarray,
 
     Each ingredient of B - B∞ is completed beyond the BEM range by its own law,
     then the sum is cosine-transformed as in
-    :func:`hydro.kernels.retardation_kernels` (whose completion, grid and taper
+    :func:`ses_sim.hydro.kernels.retardation_kernels` (whose completion, grid and taper
     rules are kept for the zero-speed parts):
 
     - B_ij⁰: linear from B(0) = 0, PCHIP, tail ``B(ω_c)(ω_c/ω)^n``;
@@ -282,12 +282,12 @@ def forward_speed_kernels(ds: xr.Dataset, speed_m_s: float, t_s: np.ndarray,
     t_s : array
         Uniform kernel time grid [s] from 0; its last value is t_cut.
     omega_ext_max, tail_power, taper_start_s, d_omega, decay_threshold, max_fine_points
-        As in :func:`hydro.kernels.retardation_kernels`.
+        As in :func:`ses_sim.hydro.kernels.retardation_kernels`.
 
     Returns
     -------
     xarray.Dataset
-        As :func:`hydro.kernels.retardation_kernels` (``K``, ``decay_ratio``,
+        As :func:`ses_sim.hydro.kernels.retardation_kernels` (``K``, ``decay_ratio``,
         ``extension_fraction_K0``, ``extension_fraction_L2``, same attrs;
         ``extension_fraction_K0`` is relative to (2/π)∫|B - B∞| dω, which is
         |K(0)| for a non-negative B), plus
@@ -300,7 +300,7 @@ def forward_speed_kernels(ds: xr.Dataset, speed_m_s: float, t_s: np.ndarray,
     ValueError
         If a kernel has not decayed (decay ratio above ``decay_threshold``), or
         the fine frequency grid is refused as in
-        :func:`hydro.kernels.retardation_kernels`.
+        :func:`ses_sim.hydro.kernels.retardation_kernels`.
     """
     _check_zero_speed(ds)
     u = float(speed_m_s)
@@ -364,7 +364,7 @@ def ogilvie_check_speed(ds_u: xr.Dataset, k_ds: xr.Dataset) -> xr.Dataset:
     """Ogilvie check of speed-corrected data in the Cummins form, C∞ and B∞ included.
 
     Checks ``A(ω) + C∞/ω² - A∞ = -(1/ω)∫K sin ωt dt`` and
-    ``B(ω) - B∞ = ∫K cos ωt dt`` with :func:`hydro.kernels.ogilvie_check` on
+    ``B(ω) - B∞ = ∫K cos ωt dt`` with :func:`ses_sim.hydro.kernels.ogilvie_check` on
     these memory parts. Errors are relative to the memory parts' own peaks:
     the ``U²A33/ω²`` growth of A55 at low frequency would otherwise hide them.
 
@@ -379,7 +379,7 @@ def ogilvie_check_speed(ds_u: xr.Dataset, k_ds: xr.Dataset) -> xr.Dataset:
     Returns
     -------
     xarray.Dataset
-        As :func:`hydro.kernels.ogilvie_check`, with ``added_mass_rebuilt``
+        As :func:`ses_sim.hydro.kernels.ogilvie_check`, with ``added_mass_rebuilt``
         and ``damping_rebuilt`` the full coefficients
         ``A∞ - C∞/ω² - (1/ω)∫K sin`` and ``B∞ + ∫K cos``.
     """

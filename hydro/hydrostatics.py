@@ -3,7 +3,7 @@
 Capytaine's own hydrostatics evaluate the waterplane moments with one point
 per panel (a midpoint rule: about 0.25 % low on C55 for a coarse box) and add
 the gravity term ``-m g z_G`` of the body's own mass. Neither suits a side hull
-whose weight is mostly carried by the cushion (DESIGN.md §2), so the integrals
+whose weight is mostly carried by the cushion (docs/model.md, Rigid body and hull), so the integrals
 are done here exactly on the planar panels.
 
 Every panel is split into triangles; a 3-point edge-midpoint rule is exact for

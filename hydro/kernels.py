@@ -1,6 +1,6 @@
 """Radiation retardation kernels, the Ogilvie relations, and the encounter frequency.
 
-At zero speed (DESIGN.md §2), with B∞ = 0 and C∞ = 0,
+At zero speed (docs/model.md, Radiation), with B∞ = 0 and C∞ = 0,
 
     K(t) = (2/π) ∫₀^∞ B(ω) cos(ωt) dω,
     A(ω) = A∞ − (1/ω) ∫₀^∞ K(t) sin(ωt) dt,   B(ω) = ∫₀^∞ K(t) cos(ωt) dt.
@@ -11,7 +11,7 @@ How B(ω) is completed before the transform
   body in deep water radiates no energy at ω → 0).
 - From ω₁ to the last BEM frequency ω_c: PCHIP through the BEM values (shape
   preserving: no overshoot between the points).
-- Above ω_c (the mesh resolution cap, DESIGN.md §10) up to ``omega_ext_max``:
+- Above ω_c (the mesh resolution cap, docs/model.md, BEM data) up to ``omega_ext_max``:
   ``B(ω) = B(ω_c) (ω_c/ω)^n``. The default n = 3 sits between the two
   asymptotic families: B ~ ω⁻² when K has a finite slope at t = 0⁺, and B ~ ω⁻⁴
   when it starts flat. It is a stated assumption, not a BEM result: the share
@@ -278,7 +278,7 @@ def tapered_kernels(omega_fine: np.ndarray, b_fine: np.ndarray, t: np.ndarray,
     """Tapered, decay-checked kernels of a damping already completed on a fine grid.
 
     The shared back end of :func:`retardation_kernels` and
-    :func:`hydro.forward_speed.forward_speed_kernels`: cosine transform,
+    :func:`ses_sim.hydro.forward_speed.forward_speed_kernels`: cosine transform,
     extension shares, decay check and cosine taper (module docstring).
 
     Parameters

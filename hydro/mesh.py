@@ -1,12 +1,12 @@
 """Panel meshes of a side hull (demi-hull, box or Wigley) and of its interior lid.
 
-Frame (DESIGN.md §1): x forward, y to port, z up, origin on the calm waterline
+Frame (docs/model.md, Conventions): x forward, y to port, z up, origin on the calm waterline
 at the longitudinal position of the craft's centre of gravity. Trim is a
 rotation about +y through the origin, positive bow down.
 
 Reflection symmetries are kept wherever the geometry allows them, because
 Capytaine solves a ``ReflectionSymmetricMesh`` at a fraction of the cost of
-the full mesh (DESIGN.md §10):
+the full mesh (docs/model.md, BEM data):
 
 - port–starboard (plane ``xOz``) always;
 - fore–aft (plane ``yOz``) as well for the untrimmed hull.
@@ -152,7 +152,7 @@ def demihull_lid(length_m: float, beam_m: float, draft_m: float,
 
     Generated here rather than by Capytaine's ``generate_lid`` (which returns
     an empty lid for a clipped box, and spans the cushion gap on a twin-hull
-    mesh, DESIGN.md §10).
+    mesh, docs/model.md, BEM data).
 
     Parameters
     ----------
@@ -387,7 +387,7 @@ def twin_hull_mesh(mesh: AbstractMesh, spacing_m: float) -> AbstractMesh:
 
     Use it on the hull and on its lid alike: the pair of lids then stays inside
     each hull's waterplane and leaves the cushion gap between the hulls free
-    (DESIGN.md §10), and both meshes keep the same symmetry nesting.
+    (docs/model.md, BEM data), and both meshes keep the same symmetry nesting.
 
     Parameters
     ----------
@@ -487,7 +487,7 @@ def resolution_report(mesh: AbstractMesh, omega_rad_s: np.ndarray, g: float = 9.
     panel = max(max_panel_size(mesh), max_panel_size(lid_mesh) if lid_mesh is not None else 0.0)
     w_max = resolved_omega_max(panel, g)
     wavelength = 2.0 * np.pi * g / omega**2
-    # Same tolerance as the refusal in hydro.bem, so that a frequency exactly
+    # Same tolerance as the refusal in ses_sim.hydro.bem, so that a frequency exactly
     # at the cap counts as resolved in both places.
     resolved = omega <= w_max * (1 + 1e-9)
     n_panels = mesh.nb_faces + (lid_mesh.nb_faces if lid_mesh is not None else 0)

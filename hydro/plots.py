@@ -57,13 +57,13 @@ def plot_hydro(ds: xr.Dataset, path_png: str | os.PathLike, kernel_ds: xr.Datase
     ----------
     ds : xarray.Dataset
         Hydro dataset, zero speed or from
-        :func:`hydro.forward_speed.apply_forward_speed` (then B∞ and C∞ enter
+        :func:`ses_sim.hydro.forward_speed.apply_forward_speed` (then B∞ and C∞ enter
         the rebuild).
     path_png : str or path-like
         Output file.
     kernel_ds : xarray.Dataset, optional
-        Kernels of ``ds`` (:func:`hydro.kernels.retardation_kernels` or
-        :func:`hydro.forward_speed.forward_speed_kernels`): adds A and B
+        Kernels of ``ds`` (:func:`ses_sim.hydro.kernels.retardation_kernels` or
+        :func:`ses_sim.hydro.forward_speed.forward_speed_kernels`): adds A and B
         rebuilt from K, the B extension tail (dashed) and a K(t) column.
     state_space : callable or mapping, optional
         A state-space fit to overlay on A and B: either ``f(omega) -> (A_fit,
@@ -83,7 +83,7 @@ def plot_hydro(ds: xr.Dataset, path_png: str | os.PathLike, kernel_ds: xr.Datase
     speed = float(ds.attrs.get("forward_speed", 0.0))
     check = ogilvie_check_speed(ds, kernel_ds) if kernel_ds is not None else None
     # At speed the radiation coefficients are read at the encounter frequency,
-    # the excitation at the wave frequency (hydro.forward_speed).
+    # the excitation at the wave frequency (ses_sim.hydro.forward_speed).
     w_rad = "encounter frequency" if speed else "frequency"
     n_cols = 5 if kernel_ds is not None else 4
     fig = Figure(figsize=(4.0 * n_cols, 3.0 * len(pairs)), constrained_layout=True)

@@ -1,7 +1,7 @@
 """Kernel-quality report: decay, Ogilvie consistency, irregular-frequency spikes,
-and what the B(ω) extension carries (DESIGN.md §2, §10).
+and what the B(ω) extension carries (docs/model.md, Radiation and BEM data).
 
-Irregular frequencies: use a lid first (``hydro.bem.solve_demihull(lid=True)``)
+Irregular frequencies: use a lid first (``ses_sim.hydro.bem.solve_demihull(lid=True)``)
 and check it here; :func:`clean_irregular` (dropping the flagged frequencies)
 is the second resort, for data that cannot be solved again. Dropping points
 leaves a gap that the kernel's PCHIP bridges, which is only as good as the
@@ -32,7 +32,7 @@ IRREGULAR_BAND = 0.1
 
 
 def box_irregular_frequency(length_m: float, beam_m: float, draft_m: float, g: float = 9.81) -> float:
-    """First irregular frequency of a box demi-hull [rad/s] (DESIGN.md §10).
+    """First irregular frequency of a box demi-hull [rad/s] (docs/model.md, BEM data).
 
     Parameters
     ----------
@@ -126,7 +126,7 @@ def detect_irregular(ds: xr.Dataset, spike_threshold: float = DEFAULT_SPIKE_THRE
     spike_threshold : float, optional
         A point deviating from the quadratic fit of its 2·``half_width``
         nearest neighbours by more than this fraction of the pair's peak
-        (:func:`hydro.kernels.pair_scales`) is a spike.
+        (:func:`ses_sim.hydro.kernels.pair_scales`) is a spike.
     half_width : int, optional
         Neighbours on each side of the local fit.
     irregular_band : float, optional
@@ -226,7 +226,7 @@ def kernel_quality_report(ds: xr.Dataset, kernel_duration_s: float, dt_s: float 
         Kernel time step [s].
     speed_m_s : float, optional
         Forward speed U [m/s]; the kernels and the Ogilvie check are those of
-        B(ω;U) - B∞(U) (:mod:`hydro.forward_speed`).
+        B(ω;U) - B∞(U) (:mod:`ses_sim.hydro.forward_speed`).
     decay_threshold : float, optional
         Largest allowed decay ratio: max|K| over the last 10 % of the window /
         the pair's peak |K|.
@@ -236,7 +236,7 @@ def kernel_quality_report(ds: xr.Dataset, kernel_duration_s: float, dt_s: float 
     ogilvie_threshold : float, optional
         Largest allowed relative Ogilvie misfit of A and B.
     tail_power, omega_ext_max : optional
-        The B(ω) extension (see :func:`hydro.kernels.retardation_kernels`).
+        The B(ω) extension (see :func:`ses_sim.hydro.kernels.retardation_kernels`).
     spike_threshold : float, optional
         See :func:`detect_irregular`.
 

@@ -1,4 +1,4 @@
-"""State-space realization of the radiation memory (DESIGN.md §2).
+"""State-space realization of the radiation memory (docs/model.md, Radiation).
 
 The convolution ``∫₀ᵗ K(t−τ) η̇(τ) dτ`` of the Cummins equation is replaced by
 extra states integrated inside the Runge–Kutta step::
@@ -11,10 +11,10 @@ function (force on DOF i from velocity of DOF j), whose frequency response is
     K_ij(jω) = B_ij(ω) − B∞_ij + jω (A_ij(ω) − A∞_ij + C∞_ij/ω²).
 
 At zero speed B∞ = C∞ = 0 and this is the classic K(jω) = B(ω) + jω(A(ω) − A∞)
-(in the ``e^{+iωt}`` convention of hydro.dataset: ∫K(t)e^{−iωt}dt = ∫K cos −
+(in the ``e^{+iωt}`` convention of ses_sim.hydro.dataset: ∫K(t)e^{−iωt}dt = ∫K cos −
 i∫K sin, and ∫K sin = −ω(A − A∞) by the Ogilvie relation). The optional C∞
 term is the forward-speed restoring part (``C∞,55 = −U²A33(0)``, see
-hydro.forward_speed): the STF added mass carries a −C∞/ω² part that the
+ses_sim.hydro.forward_speed): the STF added mass carries a −C∞/ω² part that the
 memory must not reproduce, so it is added back before the fit;
 ``added_mass_damping`` subtracts it again.
 
@@ -37,7 +37,7 @@ polynomial numerator/denominator form does not.
 - Rows are weighted as the fit is judged: Re rows by 1/max|B|, Im rows by
   1/(ω max|A|), since an Im error δ is an added-mass error δ/ω.
 - Above the last BEM frequency ω_c the damping tail of
-  :func:`hydro.kernels.retardation_kernels` (B ∝ ω⁻³ up to 5 ω_c, the same
+  :func:`ses_sim.hydro.kernels.retardation_kernels` (B ∝ ω⁻³ up to 5 ω_c, the same
   stated assumption) is appended as Re-only rows. Without it the poles know
   nothing above the mesh cap and the fit's Re K turns negative there.
 - Unstable poles are reflected into the left half-plane at every relocation.
@@ -48,7 +48,7 @@ polynomial numerator/denominator form does not.
   fit of ses35 goes negative below 0.2 rad/s (the ω² term of Re K at 0) and
   above ~7 rad/s (K̇(0⁺) > 0).
 
-``method="era"`` samples K(t) from :func:`hydro.kernels.retardation_kernels`
+``method="era"`` samples K(t) from :func:`ses_sim.hydro.kernels.retardation_kernels`
 and realizes it by the Eigensystem Realization Algorithm (Kung's Hankel
 SVD); its residues get the same Re K ≥ 0 constraint. It is a cross-check,
 not the default. On zero-speed ses35 at a 2 % tolerance both methods choose
@@ -65,8 +65,8 @@ Order and acceptance
 For each pair the order grows from 0 (K ≡ 0, which is what a coupling that
 vanishes by symmetry needs) until the A and B rebuilt from the fit are within
 ``tolerance`` over the resolved BEM range, judged like
-:func:`hydro.kernels.ogilvie_check`: max |rebuilt − BEM| / pair scale from
-:func:`hydro.kernels.pair_scales`. A diagonal pair must also keep
+:func:`ses_sim.hydro.kernels.ogilvie_check`: max |rebuilt − BEM| / pair scale from
+:func:`ses_sim.hydro.kernels.pair_scales`. A diagonal pair must also keep
 Re K_ii(jω) ≥ 0 on the dense passivity grid; otherwise the search goes on.
 If no order up to ``max_order`` qualifies, ValueError names the pair and the
 best error reached.
@@ -78,7 +78,7 @@ otherwise it is reported in ``RadiationStateSpace.passivity``.
 
 Forward speed (shared heave states)
 -----------------------------------
-With the STF terms of hydro.forward_speed and the B∞/C∞ split there
+With the STF terms of ses_sim.hydro.forward_speed and the B∞/C∞ split there
 (B∞,35 = −B∞,53 = U A33∞, C∞,55 = −U² A33(0)), the memory pairs at speed U
 are, with K33⁰(s) = B33⁰ + s(A33⁰ − A33∞) at s = jω:
 
@@ -694,7 +694,7 @@ def _pair_data(omega: np.ndarray, fit_mask: np.ndarray, b_mem: np.ndarray, a_mem
 
     Weights follow the judging: an error δ in Re K is a damping error δ, in
     Im K an added-mass error δ/ω. Above ω_c the tail B(ω_c)(ω_c/ω)^n of
-    hydro.kernels is appended as Re-only rows up to ``extension_factor`` ω_c:
+    ses_sim.hydro.kernels is appended as Re-only rows up to ``extension_factor`` ω_c:
     without it the poles are placed with no information above the mesh cap,
     and keeping Re K ≥ 0 there then costs 4–6 extra states per pair on
     ses35. Im has no stated law above ω_c, so its rows are left out.
@@ -728,7 +728,7 @@ def fit_radiation(ds: xr.Dataset, dofs: Sequence[str] = ("Heave", "Pitch"), tole
     ds : xarray.Dataset
         Hydro dataset: ``added_mass``, ``radiation_damping`` (omega,
         influenced_dof, radiating_dof) and ``added_mass_inf``. Data from
-        :func:`hydro.forward_speed.apply_forward_speed` (attrs
+        :func:`ses_sim.hydro.forward_speed.apply_forward_speed` (attrs
         ``forward_speed`` ≠ 0 and ``a33_zero_frequency``) are fitted as
         :func:`fit_radiation_at_speed` does, from the zero-speed data the STF
         terms are undone to (unless ``share_speed_states`` is False or
@@ -737,7 +737,7 @@ def fit_radiation(ds: xr.Dataset, dofs: Sequence[str] = ("Heave", "Pitch"), tole
         DOFs, in the order of the velocity and force vectors.
     tolerance : float, optional
         Largest accepted A and B error per pair (max abs error over the judged
-        range / pair scale, as in :func:`hydro.kernels.ogilvie_check`).
+        range / pair scale, as in :func:`ses_sim.hydro.kernels.ogilvie_check`).
     max_order : int, optional
         Largest number of states tried per pair.
     omega_fit : array, optional
@@ -749,7 +749,7 @@ def fit_radiation(ds: xr.Dataset, dofs: Sequence[str] = ("Heave", "Pitch"), tole
         module docstring for why FDI is the default.
     b_inf : (n_dof, n_dof) array or DataArray, optional
         B∞ [N s/m ...], subtracted from B before the fit (forward speed).
-        Default: ``ds["damping_inf"]`` if present (hydro.forward_speed), else 0.
+        Default: ``ds["damping_inf"]`` if present (ses_sim.hydro.forward_speed), else 0.
     c_inf : (n_dof, n_dof) array or DataArray, optional
         C∞ [N/m ...]: the fit target is B − B∞ + jω(A − A∞ + C∞/ω²).
         Default: ``ds["stiffness_inf"]`` if present, else 0.
@@ -757,7 +757,7 @@ def fit_radiation(ds: xr.Dataset, dofs: Sequence[str] = ("Heave", "Pitch"), tole
         Dense grid of the passivity check [rad/s]. Default ``PASSIVITY_OMEGA``.
     tail_power, extension_factor : float, optional
         Damping tail above the last judged frequency ω_c, as in
-        :func:`hydro.kernels.retardation_kernels`: B ∝ ω^−tail_power up to
+        :func:`ses_sim.hydro.kernels.retardation_kernels`: B ∝ ω^−tail_power up to
         extension_factor · ω_c (fit rows for FDI; the kernel for ERA).
         ``extension_factor <= 1`` fits the BEM data alone (FDI).
     kernel_dt_s, kernel_t_max_s : float, optional
@@ -875,7 +875,7 @@ def fit_radiation_at_speed(ds: xr.Dataset, speed_m_s: float, dofs: Sequence[str]
     ----------
     ds : xarray.Dataset
         ZERO-speed hydro dataset (DOFs Heave and Pitch), as for
-        :func:`hydro.forward_speed.apply_forward_speed`; ``excitation`` and
+        :func:`ses_sim.hydro.forward_speed.apply_forward_speed`; ``excitation`` and
         ``froude_krylov`` are not needed.
     speed_m_s : float
         Forward speed U [m/s]; 0 gives :func:`fit_radiation` of ``ds``.

@@ -1,9 +1,9 @@
 """Readers for WAMIT numeric output files (.1, .3, .hst) into our hydro data model.
 
 :func:`read_wamit` turns the nondimensional WAMIT files of one body into the
-dataset of :mod:`hydro.dataset` (dimensional, ascending finite ``omega``,
+dataset of :mod:`ses_sim.hydro.dataset` (dimensional, ascending finite ``omega``,
 ``added_mass_inf`` from the infinite-frequency rows), validated with
-:func:`hydro.dataset.validate_hydro`.
+:func:`ses_sim.hydro.dataset.validate_hydro`.
 
 File formats (WAMIT v7 User Manual, ch. 5 "Output files"; ch. 3 for the
 definitions), one whitespace-separated record per line, no header:
@@ -48,7 +48,7 @@ Conventions, and what this reader does with them:
 - **Heading** BETA is the direction the waves travel in, from +x towards +y:
   the incident potential is ``~ e^{-ik(x cos β + y sin β)} e^{iωt}`` (manual
   §15.1), so β = 0 travels towards +x. Our head seas travel towards -x
-  (``ζ = Re{a e^{i(ωt + kx)}}``, DESIGN.md §1), which is β = 180°: the default.
+  (``ζ = Re{a e^{i(ωt + kx)}}``, docs/model.md, Conventions), which is β = 180°: the default.
   Capytaine's ``wave_direction = π`` is the same wave; its exporter conjugates
   its ``e^{-iωt}`` forces when writing the .3 file.
 - **Hydrostatics**: WAMIT's .hst matrix includes the gravity term of the body
@@ -60,7 +60,7 @@ Conventions, and what this reader does with them:
   (the volume is printed in the WAMIT ``.out`` header, "Volumes (VOLX,VOLY,VOLZ)").
 
 Everything is multiplied by ``n_hulls`` (identical hulls at the same x,
-interaction neglected, DESIGN.md §2), as in :func:`hydro.dataset.from_capytaine`.
+interaction neglected, docs/model.md, BEM data), as in :func:`ses_sim.hydro.dataset.from_capytaine`.
 """
 
 from __future__ import annotations
@@ -264,7 +264,7 @@ def read_wamit(stem_or_paths, length_scale_m: float = 1.0, rho: float = 1025.0,
     Returns
     -------
     xarray.Dataset
-        Our data model (see :mod:`hydro.dataset`), validated.
+        Our data model (see :mod:`ses_sim.hydro.dataset`), validated.
 
     Raises
     ------
@@ -370,7 +370,7 @@ def read_wamit(stem_or_paths, length_scale_m: float = 1.0, rho: float = 1025.0,
             "draft_m": float("nan") if draft_m is None else float(draft_m),
             "trim_rad": float(trim_rad),
             "n_hulls": int(n_hulls),
-            "source": (f"hydro.wamit.read_wamit: {paths['1']}, {paths['3']}, {paths['hst']} "
+            "source": (f"ses_sim.hydro.wamit.read_wamit: {paths['1']}, {paths['3']}, {paths['hst']} "
                        f"(ULEN={L} m, BETA={heading_deg} deg)"),
             "complex_convention": "exp(+i omega t)",
             "wamit_length_scale_m": L,

@@ -9,10 +9,38 @@ The main entry points::
     result.traces.p_cushion      # xarray, time in s
 """
 
-from . import waves
-from .config import load_vessel
-from .equilibrium import solve_equilibrium
-from .mcap_log import read_log
-from .run import RunOptions, RunResult, irregular_head_sea, simulate
+import importlib.util as _importlib_util
+import sys as _sys
+from pathlib import Path as _Path
+
+
+def _source_tree_subpackages() -> None:
+    """Make ``ses_sim.hydro`` and ``ses_sim.seals`` importable from a source tree.
+
+    The repository keeps ``hydro/`` and ``seals/`` at its root, beside this package
+    (the project's layout); an installed ``ses_sim`` has them inside, where setuptools'
+    ``package-dir`` puts them, and only ``ses_sim`` is a top-level name. Run from the
+    source tree, the two are loaded from the root folders under the same names.
+    """
+    here = _Path(__file__).resolve().parent
+    for name in ("hydro", "seals"):
+        full = f"{__name__}.{name}"
+        init = here.parent / name / "__init__.py"
+        if full in _sys.modules or (here / name).is_dir() or not init.is_file():
+            continue
+        spec = _importlib_util.spec_from_file_location(full, init, submodule_search_locations=[str(init.parent)])
+        module = _importlib_util.module_from_spec(spec)
+        _sys.modules[full] = module
+        spec.loader.exec_module(module)
+        globals()[name] = module
+
+
+_source_tree_subpackages()
+
+from . import waves  # noqa: E402
+from .config import load_vessel  # noqa: E402
+from .equilibrium import solve_equilibrium  # noqa: E402
+from .mcap_log import read_log  # noqa: E402
+from .run import RunOptions, RunResult, irregular_head_sea, simulate  # noqa: E402
 
 __all__ = ["waves", "load_vessel", "solve_equilibrium", "read_log", "RunOptions", "RunResult", "irregular_head_sea", "simulate"]

@@ -18,6 +18,7 @@ function itself, which is how a stale cache ran old seal code before.
 from __future__ import annotations
 
 import hashlib
+import importlib
 import importlib.util
 import inspect
 import logging
@@ -196,8 +197,10 @@ class Layout:
                                             else [c.signal for c in self.sums[item]])
                                   if n not in available})
                 raise LayoutError(f"signals that nothing computes, or a dependency cycle: {missing}")
+        for lim in self.limits:
+            if lim.signal not in self.channel_index:
+                raise LayoutError(f"limit on {lim.signal}: a limit reads the output row, so the signal must be a channel")
         needed = [st.derivative for st in self.states] + [ch.name for ch in self.channels]
-        needed += [lim.signal for lim in self.limits]
         for n in needed:
             if n not in available:
                 raise LayoutError(f"signal {n} is read but never computed")
@@ -329,19 +332,36 @@ def _source_digest(layout: Layout, text: str) -> str:
     h = hashlib.sha256(text.encode())
     h.update(numba.__version__.encode())
     files = set()
-    for pkg in ("ses_sim", "seals"):
-        root = Path(sys.modules[pkg].__file__).parent if pkg in sys.modules else None
-        if root is None:
-            root = Path(importlib.util.find_spec(pkg).origin).parent
-        files.update(root.rglob("*.py"))
+    for pkg in ("ses_sim", "ses_sim.seals"):
+        files.update(Path(importlib.import_module(pkg).__file__).parent.rglob("*.py"))
     for sub in layout.subsystems:
         files.add(Path(inspect.getsourcefile(type(sub))))
         for st in sub.stages():
-            files.add(Path(inspect.getsourcefile(getattr(st.kernel, "py_func", st.kernel))))
+            files.update(_kernel_sources(st.kernel))
     for f in sorted(files):
         h.update(str(f.name).encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:20]
+
+
+def _kernel_sources(kernel, seen: set | None = None) -> set[Path]:
+    """Source files of a kernel and of every numba function it calls, wherever they live.
+
+    Follows the names the function's code uses that are numba dispatchers in its
+    module's globals (a kernel registered from outside the package may call helpers
+    of a third module: their edits must reach the cache key too).
+    """
+    seen = set() if seen is None else seen
+    py = getattr(kernel, "py_func", kernel)
+    if py in seen:
+        return set()
+    seen.add(py)
+    files = {Path(inspect.getsourcefile(py))}
+    for name in py.__code__.co_names:
+        target = py.__globals__.get(name)
+        if isinstance(target, numba.core.registry.CPUDispatcher):
+            files |= _kernel_sources(target, seen)
+    return files
 
 
 _COMPILED: dict[str, ModuleType] = {}

@@ -29,13 +29,24 @@ Examples:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ses-sim", description=DESCRIPTION,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    # -v and --debug work before and after the command; given after, the subparser's
+    # copy (SUPPRESS: no default of its own) sets them
+    common = argparse.ArgumentParser(add_help=False)
+    for parser, default in ((p, False), (common, argparse.SUPPRESS)):
+        parser.add_argument("-v", "--verbose", action="store_true", default=default,
+                            help="report progress details (library log messages at INFO)")
+        parser.add_argument("--debug", action="store_true", default=default,
+                            help="show everything, and the traceback of an error")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    r = sub.add_parser("run", help="simulate a vessel in a head sea and write an MCAP log",
+    r = sub.add_parser("run", parents=[common], help="simulate a vessel in a head sea and write an MCAP log",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
                        description="Simulate heave, pitch, cushion and bag pressure of a vessel in head seas. "
                        "Motions are measured from the static equilibrium; pitch is positive bow down.")
     r.add_argument("vessel", nargs="?", default="ses35", help="built-in vessel name or path to a vessel .toml")
+    r.add_argument("--from", dest="from_log", type=Path, default=None, metavar="RUN.mcap",
+                   help="run the exact case a log records (its vessel, sea and options); other options are ignored "
+                   "except --out, --rerun and --quiet")
     r.add_argument("--sea", choices=["calm", "regular", "jonswap", "pm"], default="jonswap",
                    help="sea state: calm water, a regular wave, or an irregular JONSWAP / Pierson-Moskowitz sea")
     r.add_argument("--height", type=float, default=0.5, help="regular wave height, crest to trough [m]")
@@ -60,7 +71,7 @@ def _parser() -> argparse.ArgumentParser:
                    "(save); without a value: spawn where there is a display, else save")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
 
-    rp = sub.add_parser("replay", help="replay a run's MCAP log in the Rerun viewer",
+    rp = sub.add_parser("replay", parents=[common], help="replay a run's MCAP log in the Rerun viewer",
                         description="Build a Rerun recording from an MCAP log (3-D hull over the waves, "
                         "seals and gaps, every channel plotted by subsystem) and show, save or serve it.")
     rp.add_argument("log", type=Path, help="MCAP log of a run")
@@ -69,16 +80,16 @@ def _parser() -> argparse.ArgumentParser:
     mode.add_argument("--save", type=Path, metavar="OUT.rrd", help="write a .rrd file (headless)")
     mode.add_argument("--serve", action="store_true", help="serve the recording to viewers (gRPC and web)")
 
-    sub.add_parser("vessels", help="list the built-in vessels")
-    s = sub.add_parser("show", help="print a vessel's config and its solved static equilibrium")
+    sub.add_parser("vessels", parents=[common], help="list the built-in vessels")
+    s = sub.add_parser("show", parents=[common], help="print a vessel's config and its solved static equilibrium")
     s.add_argument("vessel", help="built-in vessel name or path to a vessel .toml")
 
-    h = sub.add_parser("hydro", help="side-hull hydrodynamics (BEM)")
+    h = sub.add_parser("hydro", parents=[common], help="side-hull hydrodynamics (BEM)")
     hsub = h.add_subparsers(dest="hydro_command", metavar="HYDRO_COMMAND")
-    b = hsub.add_parser("build", help="run Capytaine for the vessel's side hulls at its equilibrium draft")
+    b = hsub.add_parser("build", parents=[common], help="run Capytaine for the vessel's side hulls at its equilibrium draft")
     b.add_argument("vessel", help="built-in vessel name or path to a vessel .toml")
     b.add_argument("--out", type=Path, default=None, help="output NetCDF (default: the vessel's hydro.file)")
-    i = hsub.add_parser("inspect", help="kernel quality report and a figure of a hydro file",
+    i = hsub.add_parser("inspect", parents=[common], help="kernel quality report and a figure of a hydro file",
                         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     i.add_argument("file", type=Path, help="hydro NetCDF file")
     i.add_argument("--speed-kn", type=float, default=0.0, help="forward speed for the speed terms [kn]")
@@ -101,12 +112,19 @@ def _sea(args, vessel):
                               duration_s=args.duration, dt_s=args.dt)
 
 
-def _cmd_run(args) -> int:
+def _run_case(args):
+    """The vessel, sea and options of ``ses-sim run`` from its arguments (or from ``--from``)."""
+    from dataclasses import replace
+
     from .config import load_vessel
     from .errors import ConfigError
-    from .run import RunOptions, simulate
-    from .summary import summary_table
+    from .run import RunOptions, case_from_log
 
+    if args.from_log is not None:
+        if not args.from_log.is_file():
+            raise ConfigError(f"--from: {args.from_log}: no such log file")
+        vessel, sea, options = case_from_log(args.from_log)
+        return vessel, sea, replace(options, progress=not args.quiet, keep_traces=False)
     vessel = load_vessel(args.vessel)
     if args.speed_kn is not None:
         if args.speed_kn < 0:
@@ -129,29 +147,44 @@ def _cmd_run(args) -> int:
         raise ConfigError("--hs and --tp: must be positive for an irregular sea")
     options = RunOptions(duration_s=args.duration, dt_s=args.dt, log_rate_hz=args.log_rate, ramp_s=args.ramp,
                          initial_heave_m=args.initial_heave, initial_pitch_rad=math.radians(args.initial_pitch),
-                         radiation_memory=not args.no_memory, progress=not args.quiet)
+                         radiation_memory=not args.no_memory, progress=not args.quiet, keep_traces=False)
     try:
         options.steps()
     except ValueError as err:
         raise ConfigError(f"--log-rate/--dt: {err}") from None
-    sea = _sea(args, vessel)
+    return vessel, _sea(args, vessel), options
+
+
+def _cmd_run(args) -> int:
+    from .equilibrium import solve_equilibrium
+    from .errors import ConfigError
+    from .model import assemble
+    from .run import COMPLETED, simulate
+    from .summary import summary_table
+
+    vessel, sea, options = _run_case(args)
     out = args.out if args.out is not None else Path(f"{vessel.name}.mcap")
     if not out.parent.is_dir():
         raise ConfigError(f"--out: folder {out.parent} does not exist")
+    if args.from_log is not None and out.resolve() == args.from_log.resolve():
+        raise ConfigError(f"--out: {out} is the log given to --from: give another --out")
+    equilibrium = solve_equilibrium(assemble(vessel))
     live = None
     if args.rerun is not None:
-        from .equilibrium import solve_equilibrium
-        from .model import assemble
         from .replay import LiveRerun, default_mode
 
         mode = default_mode() if args.rerun == "auto" else args.rerun
-        live = LiveRerun(vessel, solve_equilibrium(assemble(vessel)), sea, options.ramp_s,
+        live = LiveRerun(vessel, equilibrium, sea, options.ramp_s,
                          save_path=out.with_suffix(".rrd") if mode == "save" else None)
     try:
-        result = simulate(vessel, sea, options, log_path=out, on_block=None if live is None else live.send)
+        result = simulate(vessel, sea, options, log_path=out, on_block=None if live is None else live.send,
+                          equilibrium=equilibrium)
     finally:
         if live is not None:
             live.close()
+    if result.status != COMPLETED:
+        print(f"ses-sim: error: {result.message}", file=sys.stderr)
+        return 2
     print(summary_table(result))
     print(f"log written: {out}")
     if live is not None and live.save_path is not None:
@@ -200,18 +233,26 @@ def _cmd_show(args) -> int:
 
 
 def _cmd_hydro(args) -> int:
+    import importlib.util
+
     from .config import load_vessel
+    from .errors import ConfigError
     from .hull import build_hull_hydrodynamics
 
     if args.hydro_command == "build":
-        out = build_hull_hydrodynamics(load_vessel(args.vessel), args.out)
+        if importlib.util.find_spec("capytaine") is None:
+            raise ConfigError("hydro build: the BEM needs Capytaine, which is not installed: "
+                              "pip install \"ses-sim[bem]\" (running a vessel with a hydro file does not need it)")
+        vessel = load_vessel(args.vessel)
+        target = args.out if args.out is not None else vessel.hydro_path()
+        if target is not None and not Path(target).parent.is_dir():
+            raise ConfigError(f"--out: folder {Path(target).parent} does not exist (checked before the BEM)")
+        out = build_hull_hydrodynamics(vessel, args.out)
         print(f"hydro data written: {out}")
         return 0
     if args.hydro_command == "inspect":
         from .errors import HydroDataError
-        from hydro.inspection import inspect_hydro
-
-        from .errors import ConfigError
+        from .hydro.inspection import inspect_hydro
 
         for name in ("kernel_duration", "tolerance"):
             if not getattr(args, name) > 0:
@@ -231,17 +272,30 @@ def _cmd_hydro(args) -> int:
     return 2
 
 
+def _configure_logging(args) -> None:
+    """Library modules log through ``logging``; the CLI shows warnings, ``-v`` info, ``--debug`` everything."""
+    import logging
+
+    level = logging.DEBUG if args.debug else logging.INFO if args.verbose else logging.WARNING
+    logging.basicConfig(level=level, format="ses-sim: %(name)s: %(message)s" if args.debug else "ses-sim: %(message)s")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command is None:
         args = _parser().parse_args(["run"] + list(argv or []))
     from .errors import SesSimError
 
+    _configure_logging(args)
     commands = {"run": _cmd_run, "vessels": _cmd_vessels, "show": _cmd_show, "hydro": _cmd_hydro,
                 "replay": _cmd_replay}
     try:
         return commands[args.command](args)
     except SesSimError as err:
+        if args.debug:
+            import traceback
+
+            traceback.print_exc()
         print(f"ses-sim: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -3,7 +3,7 @@
 Units are in the key names (``_m``, ``_kg``, ``_pa``, ``_m3_s``, ``_deg``, ``_kn``);
 unknown keys are rejected so that a misspelt key cannot silently fall back to a
 default. All heights are relative to the *design* outer calm waterline, x forward
-from the centre of gravity (DESIGN.md §1). The static equilibrium
+from the centre of gravity (docs/model.md, Conventions). The static equilibrium
 (:mod:`ses_sim.equilibrium`) solves sinkage, trim, cushion and bag pressure; the
 motions of a run are measured from it.
 
@@ -283,14 +283,40 @@ def load_vessel(name_or_path: str | Path) -> Vessel:
     else:
         raise ConfigError(f"unknown vessel '{s}': built-ins are {', '.join(builtin_vessels())}, or give a .toml path")
     try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"{path}: not valid TOML: {err}") from None
-    return vessel_from_dict(data, source=str(path.name), source_path=str(path))
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a UTF-8 text file: save the vessel TOML as UTF-8") from None
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot be read ({err.strerror})") from None
+    return vessel_from_toml(text, source=str(path.name), source_path=str(path))
 
 
 def vessel_toml_text(vessel: Vessel) -> str:
-    """The TOML text the vessel was read from (for logs and `ses-sim show`)."""
-    if vessel.source_path is not None:
-        return Path(vessel.source_path).read_text()
-    return repr(vessel.model_dump())
+    """The TOML text the vessel was read from, or "" for a vessel made in Python (provenance)."""
+    if vessel.source_path is not None and Path(vessel.source_path).is_file():
+        return Path(vessel.source_path).read_text(encoding="utf-8")
+    return ""
+
+
+def resolved_toml(vessel: Vessel) -> str:
+    """The vessel as it is, after every override, as TOML that :func:`vessel_from_toml` loads back.
+
+    ``hydro.file`` is written as an absolute path, so that the text loads without the
+    folder of the original file.
+    """
+    import tomli_w
+
+    data = vessel.model_dump(exclude_none=True)
+    path = vessel.hydro_path()
+    if path is not None:
+        data["hydro"]["file"] = str(Path(path).resolve())
+    return tomli_w.dumps(data)
+
+
+def vessel_from_toml(text: str, source: str = "<toml>", source_path: str | None = None) -> Vessel:
+    """Parse and validate vessel TOML text; raises :class:`ConfigError` with a one-line message."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{source}: not valid TOML: {err}") from None
+    return vessel_from_dict(data, source=source, source_path=source_path)

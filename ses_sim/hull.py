@@ -1,10 +1,10 @@
 """Side-hull hydrodynamics of a craft: its BEM data checked against the vessel, packed for the run.
 
-The hull is linear (DESIGN.md §2): infinite-frequency added mass, the retardation
+The hull is linear (docs/model.md, Rigid body and hull): infinite-frequency added mass, the retardation
 kernel, the buoyancy stiffness of the BEM mesh at the equilibrium draft and trim,
 and the excitation at the wave frequency applied at the encounter frequency.
 At speed the zero-speed coefficients are taken at the encounter frequency and
-corrected with the Salvesen–Tuck–Faltinsen terms (:mod:`hydro.forward_speed`), split
+corrected with the Salvesen–Tuck–Faltinsen terms (:mod:`ses_sim.hydro.forward_speed`), split
 into A∞(U), B∞(U), C∞(U) and a decaying kernel; this is an approximation, the one most
 practical codes make.
 """
@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from hydro.dataset import load_hydro
-from hydro.kernels import retardation_kernels
+from ses_sim.hydro.dataset import load_hydro
+from ses_sim.hydro.kernels import retardation_kernels
 
 from .config import Vessel
 from .equilibrium import Equilibrium
@@ -36,7 +36,7 @@ TRIM_TOLERANCE_RAD = np.radians(0.05)
 
 @dataclass(frozen=True)
 class HullHydrodynamics:
-    """BEM coefficients of both side hulls (our data model, see :mod:`hydro.dataset`).
+    """BEM coefficients of both side hulls (our data model, see :mod:`ses_sim.hydro.dataset`).
 
     Attributes
     ----------
@@ -121,9 +121,9 @@ def kernel_at_half_steps(hydro: HullHydrodynamics, dt_s: float, speed_m_s: float
     """Retardation kernel at lags ``m dt/2`` up to the kernel duration, shape (n_lag, 2, 2).
 
     At speed the kernel is that of ``B(ω; U) − B∞(U)`` with the Salvesen–Tuck–Faltinsen
-    terms (:func:`hydro.forward_speed.forward_speed_kernels`).
+    terms (:func:`ses_sim.hydro.forward_speed.forward_speed_kernels`).
     """
-    from hydro.forward_speed import forward_speed_kernels
+    from ses_sim.hydro.forward_speed import forward_speed_kernels
 
     t = np.arange(0.0, hydro.kernel_duration_s + 0.25 * dt_s, 0.5 * dt_s)
     try:
@@ -141,9 +141,9 @@ def radiation_system_matrix(data: xr.Dataset, tolerance: float) -> np.ndarray:
     """State-space radiation ``[[A_r, B_r], [C_r, D_r]]`` fitted to the (speed-corrected) data.
 
     At speed the fit shares the heave states between the speed terms, which keeps
-    the memory passive (:mod:`hydro.state_space`).
+    the memory passive (:mod:`ses_sim.hydro.state_space`).
     """
-    from hydro.state_space import fit_radiation
+    from ses_sim.hydro.state_space import fit_radiation
 
     try:
         fit = fit_radiation(data, dofs=DOFS, tolerance=tolerance)
@@ -173,7 +173,7 @@ def attach_hydrodynamics(
     is empty. With ``hydro`` None (hull hydrodynamics switched off) the hull adds
     nothing.
     """
-    from hydro.forward_speed import apply_forward_speed
+    from ses_sim.hydro.forward_speed import apply_forward_speed
 
     n_dof = len(DOFS)
     no_kernel = np.zeros((1, n_dof, n_dof))
@@ -211,11 +211,11 @@ def build_hull_hydrodynamics(vessel: Vessel, path: str | Path | None = None, pro
     The frequency range runs from ``hydro.omega_min_rad_s`` in steps of
     ``hydro.d_omega_rad_s`` up to the highest frequency the mesh resolves
     (panel ≤ λ/8); the kernel's higher frequencies come from the stated tail of
-    :func:`hydro.kernels.retardation_kernels`.
+    :func:`ses_sim.hydro.kernels.retardation_kernels`.
     """
-    from hydro.bem import solve_demihull
-    from hydro.dataset import write_hydro
-    from hydro.mesh import box_demihull_mesh, max_panel_size, resolved_omega_max
+    from ses_sim.hydro.bem import solve_demihull
+    from ses_sim.hydro.dataset import write_hydro
+    from ses_sim.hydro.mesh import box_demihull_mesh, max_panel_size, resolved_omega_max
 
     from .model import assemble
     from .equilibrium import solve_equilibrium

@@ -101,7 +101,7 @@ def integrate_steps(
     -------
     (status, steps done, samples logged); a status other than ``STATUS_OK`` stops
     the run: a state that is not finite, or a limit of the layout left at the step
-    start (the offending row is logged).
+    start (that row is in the log when the step is a log step).
     """
     n_dof = velocity.shape[1]
     n_state = y.shape[0]

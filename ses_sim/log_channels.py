@@ -1,4 +1,4 @@
-"""What a run logs, and the writer the run loop calls (DESIGN.md section 8).
+"""What a run logs, and the writer the run loop calls (docs/model.md, Logs).
 
 A run log has four groups (few, because the cost per MCAP message dominates):
 

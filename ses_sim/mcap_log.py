@@ -1,4 +1,4 @@
-"""Run logs as MCAP files (DESIGN.md section 8).
+"""Run logs as MCAP files (docs/model.md, Logs).
 
 One MCAP file per simulation run, written incrementally in zstd-compressed chunks.
 Each logged sample of a channel group is one ROS 2 ``std_msgs/msg/Float64MultiArray``
@@ -873,6 +873,44 @@ def read_log(
         warnings.warn(f"{path}: log is incomplete (run not closed); read its "
                       "complete chunks only", RuntimeWarning, stacklevel=2)
     return _to_dataset(path, groups, poses, schemas, channels, metadata, runs)
+
+
+def read_metadata(path: str | os.PathLike) -> dict[str, dict[str, str]]:
+    """The MCAP metadata records of a run log (vessel, sea, run, ...), without reading its data.
+
+    Works on an incomplete log (a killed run) too: the records are written first.
+
+    Raises
+    ------
+    LogFileError
+        No such file, or not an MCAP file (also a ``ValueError``).
+    """
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise LogFileError(f"log file not found: {path}")
+    metadata: dict[str, dict[str, str]] = {}
+    with open(path, "rb") as f:
+        if f.read(len(MAGIC)) != MAGIC:
+            raise LogFileError(f"not an MCAP file: {path}")
+        while True:
+            head = f.read(9)
+            if len(head) < 9:
+                break
+            opcode, length = struct.unpack("<BQ", head)
+            if opcode == Opcode.METADATA:
+                body = f.read(length)
+                if len(body) < length:
+                    break
+                try:
+                    record = _parse(body, Metadata)
+                except (McapError, struct.error, UnicodeDecodeError) as exc:
+                    raise LogFileError(f"corrupt MCAP metadata record in {path}: {exc}") from None
+                metadata[record.name] = record.metadata
+            elif opcode in (Opcode.FOOTER, Opcode.DATA_END):
+                break
+            else:
+                f.seek(length, os.SEEK_CUR)
+    return metadata
 
 
 def _split_chunk(

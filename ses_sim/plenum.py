@@ -1,4 +1,4 @@
-"""Air plenums, fans and orifices (``docs/model.md``, "Plenums"; Moulijn 2000, eq. 3–7).
+"""Air plenums, fans and orifices (``docs/model.md``, "Plenums"; Moulijn 1997, eq. 3–7).
 
 The state of a plenum is the mass of air it holds. With the adiabatic law
 ``(p + p_a)/ρ^κ = p_a/ρ_a^κ`` the excess pressure follows from mass and volume

@@ -5,12 +5,12 @@ Rerun recording and opens it in the viewer, saves it as an ``.rrd`` or serves it
 ``ses-sim run --rerun`` sends the same recording while the run goes
 (:class:`LiveRerun`). Rerun's own MCAP importer shows the log's
 ``Float64MultiArray`` messages as unnamed series; this module gives every channel
-its name and unit and adds the 3-D scene (DESIGN.md §8).
+its name and unit and adds the 3-D scene (docs/model.md, Logs).
 
 Recording layout (timeline ``sim_time``, a duration [s] from the run start):
 
 * ``world`` — right-handed, z up; x forward, y to port. It is the body frame of
-  DESIGN.md §1 at rest: it moves with the craft at the run speed, its origin is at
+  docs/model.md (Conventions) at rest: it moves with the craft at the run speed, its origin is at
   the CG's longitudinal position on the outer calm waterline of the equilibrium.
 * ``world/hull`` — ``Transform3D`` of the motions: translation ``(0, 0, η3)`` and a
   rotation ``η5`` about +y (right-handed, so positive pitch is bow down and a hull
@@ -38,14 +38,12 @@ Recording layout (timeline ``sim_time``, a duration [s] from the run start):
   are titled and ordered by :data:`ses_sim.log_channels.PANEL_TITLES`, a panel not
   in it (one a subsystem adds) gets its own name, a channel in none goes to ``other``.
 
-The wave surface is regenerated exactly: the log's ``sea`` metadata holds every
-generation parameter (seed included), so :func:`ses_sim.waves.irregular` /
-:func:`ses_sim.waves.regular` rebuild the components, evaluated on a grid along the
-hulls with the ramp of the ``run`` metadata. The rebuilt surface is checked against
-the logged ``wave_stern_seal`` / ``wave_cg`` / ``wave_bow_seal``. If it does not match
-(with a ``RuntimeWarning``), or the sea cannot be rebuilt (a custom sea, or no
-``sea`` metadata), the water is drawn as the piecewise-linear line through those
-three logged elevations instead.
+The wave surface is rebuilt exactly: the log's ``sea`` record holds every wave
+component (:func:`ses_sim.waves.sea_record`), evaluated on a grid along the hulls
+with the ramp of the ``run`` record. The rebuilt surface is checked against the
+logged ``wave_stern_seal`` / ``wave_cg`` / ``wave_bow_seal``. If it does not match
+(with a ``RuntimeWarning``), or the log has no components, the water is drawn as the
+piecewise-linear line through those three logged elevations instead.
 
 Per-sample data goes with ``send_columns`` (one call per entity, never one
 ``log`` per sample): a one-hour 100 Hz log (41 channels, 400 wave components)
@@ -64,7 +62,6 @@ import math
 import os
 import sys
 import time as _time
-import tomllib
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -76,7 +73,7 @@ import rerun.blueprint as rrb
 import xarray as xr
 
 from . import waves
-from .config import Vessel, vessel_from_dict
+from .config import Vessel, vessel_from_toml
 from .equilibrium import Equilibrium
 from .log_channels import FINGER_POINTS, PANEL_TITLES, SCALARS, SealGeometry, hull_pose
 from .mcap_log import read_log
@@ -333,30 +330,6 @@ def _sum_components(sea: waves.WaveComponents, x_m: np.ndarray, t_s: np.ndarray,
     return out * waves.ramp(t_s, ramp_s)[0][:, None]
 
 
-def _sea_from_metadata(meta: Mapping[str, str]) -> waves.WaveComponents | None:
-    """Rebuild the run's wave components from its ``sea`` metadata; None if not possible."""
-    kind = meta.get("kind")
-
-    def f(key: str) -> float:
-        return float(meta[key])  # metadata values are str(float), which round-trips
-
-    try:
-        if kind == "calm":
-            return waves.calm()
-        if kind == "regular":
-            return waves.regular(f("height_m"), f("period_s"), f("phase_rad"), g=f("g_m_s2"),
-                                 depth_m=f("depth_m"))
-        if kind in ("jonswap", "pm"):
-            return waves.irregular(
-                meta["spectrum"], f("hs_m"), f("tp_s"), gamma=f("gamma"), seed=int(meta["seed"]),
-                duration_s=f("duration_s"), n_components=int(meta["n_components"]),
-                omega_min=f("omega_min_rad_s"), omega_max=f("omega_max_rad_s"), g=f("g_m_s2"),
-                depth_m=f("depth_m"), speed_m_s=f("speed_for_repeat_m_s"))
-    except (KeyError, ValueError):
-        return None
-    return None
-
-
 def _water(surface: WaterSurface, geometry: SceneGeometry, t_s: np.ndarray, logged: np.ndarray
            ) -> tuple[WaterSurface, np.ndarray]:
     """The wave surface on the water grid, (n, g) [m], and the surface drawn.
@@ -540,7 +513,7 @@ def _vessel_of(ds: xr.Dataset) -> Vessel:
     meta = _metadata(ds, "vessel")
     if "toml" not in meta:
         raise ValueError("the dataset has no vessel TOML in attrs['vessel']: pass the vessel")
-    return vessel_from_dict(tomllib.loads(meta["toml"]), source=meta.get("name", "log"))
+    return vessel_from_toml(meta["toml"], source=f"the log's vessel record ({meta.get('name', '?')})")
 
 
 def _plotted(ds: xr.Dataset) -> tuple[str, dict[str, str]]:
@@ -597,7 +570,7 @@ def build_recording(ds: xr.Dataset, vessel: Vessel | None, recording: rr.Recordi
     data = {name: np.asarray(ds[name].values, dtype=np.float64) for name in subsystems}
     stride = _scene_stride(t_s.size, max_scene_frames)
     sea = _metadata(ds, "sea")
-    surface = WaterSurface(geometry.x_seals, _sea_from_metadata(sea),
+    surface = WaterSurface(geometry.x_seals, waves.sea_from_record(sea),
                            float(sea.get("speed_m_s", vessel.speed_m_s)),
                            float(_metadata(ds, "run").get("ramp_s", 0.0)))
     _send_static(recording, geometry,

@@ -8,6 +8,7 @@ options that returns a result object. The traces are an ``xarray.Dataset`` with 
 
 from __future__ import annotations
 
+import ast
 import json
 import math
 import time as _time
@@ -18,14 +19,16 @@ from typing import Callable
 import numpy as np
 import xarray as xr
 
-from .config import Vessel, vessel_toml_text
+from .config import Vessel, resolved_toml, vessel_from_toml, vessel_toml_text
 from .equilibrium import Equilibrium, solve_equilibrium
-from .errors import ConfigError, DivergenceError, HydroDataError
+from .errors import ConfigError, HydroDataError
 from .hull import HullHydrodynamics, attach_hydrodynamics, load_hull_hydrodynamics
 from .integrator import STATUS_OK
 from .log_channels import RunLogWriter, SealGeometry
+from .mcap_log import read_metadata
 from .model import assemble
-from .waves import WaveComponents, default_frequency_range, irregular, wave_table
+from .summary import RunningStatistics
+from .waves import WaveComponents, default_frequency_range, irregular, sea_from_record, sea_record, wave_table
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,8 @@ class RunOptions:
         moment, so static pitch stability is the same either way).
     progress : show a progress bar.
     chunk_s : simulated time integrated between two log writes [s].
+    keep_traces : keep the logged rows in memory and return them as ``traces`` (the
+        CLI does not: it writes the log and accumulates the summary as it goes).
     """
 
     duration_s: float = 300.0
@@ -58,6 +63,7 @@ class RunOptions:
     radiation_memory: bool = True
     progress: bool = True
     chunk_s: float = 10.0
+    keep_traces: bool = True
 
     def steps(self) -> tuple[int, int]:
         """(number of steps, steps per logged sample), checked."""
@@ -71,26 +77,45 @@ class RunOptions:
         return n, log_every
 
 
+#: the values of :attr:`RunResult.status`
+COMPLETED, DIVERGED, STOPPED = "completed", "diverged", "stopped"
+
+
 @dataclass
 class RunResult:
-    """What a run returns.
+    """What a run returns; the one object a study collects.
 
     Attributes
     ----------
-    traces : logged channels on the log time grid.
+    status : ``"completed"``, ``"diverged"`` (the run left the physical range, or a
+        state became NaN) or ``"stopped"`` (interrupted, e.g. Ctrl-C).
+    message : what happened, in one line (the cause of a stop, with its time).
+    traces : logged channels on the log time grid up to the stop, or None when the
+        options did not ask for them (``keep_traces``).
+    statistics : mean, RMS and max |x| per channel after the ramp, accumulated as the
+        run goes (:class:`ses_sim.summary.RunningStatistics`).
     equilibrium : the static equilibrium the motions are measured from.
     sea : the wave components used.
     options : the run options.
-    log_path : the MCAP file written, if any.
+    log_path : the MCAP file written, if any (closed and readable, also after a stop).
+    time_s : simulated time reached [s].
     timings : wall-clock seconds per phase ("setup", "integration", "logging").
     """
 
-    traces: xr.Dataset
+    status: str
+    message: str
+    traces: xr.Dataset | None
+    statistics: RunningStatistics
     equilibrium: Equilibrium
     sea: WaveComponents
     options: RunOptions
     log_path: Path | None
+    time_s: float
     timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return self.status == COMPLETED
 
 
 def _versions() -> dict[str, str]:
@@ -106,12 +131,6 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _sea_metadata(sea: WaveComponents, speed_m_s: float) -> dict[str, str]:
-    meta = {"kind": sea.kind, "speed_m_s": repr(speed_m_s), "n_components": str(sea.n_components)}
-    meta.update({k: str(v) for k, v in sea.parameters.items()})
-    return meta
-
-
 def simulate(
     vessel: Vessel,
     sea: WaveComponents,
@@ -119,6 +138,7 @@ def simulate(
     log_path: str | Path | None = None,
     hydro: HullHydrodynamics | None = None,
     on_block: Callable[[np.ndarray, np.ndarray], None] | None = None,
+    equilibrium: Equilibrium | None = None,
 ) -> RunResult:
     """Simulate the craft in a head sea.
 
@@ -132,18 +152,26 @@ def simulate(
     on_block : called after every integration chunk with the chunk's logged times [s]
         and rows (channels of the layout, ``model.layout.channels``), e.g. to stream the run
         to a viewer (:class:`ses_sim.replay.LiveRerun`).
+    equilibrium : the vessel's static equilibrium, if already solved.
+
+    Returns
+    -------
+    RunResult
+        With ``status`` completed, diverged or stopped: a run that leaves the
+        physical range returns (it does not raise) with its traces and log up to the
+        stop and the cause in ``message``.
 
     Raises
     ------
-    DivergenceError
-        When the integration leaves the physical range; the log up to that point is
-        closed and readable.
+    SesSimError
+        For input that cannot be run (config, hydro file, sea, no equilibrium).
     """
     t0 = _time.perf_counter()
     n_steps, log_every = options.steps()
     dt = options.dt_s
     speed = vessel.speed_m_s
-    equilibrium = solve_equilibrium(assemble(vessel))
+    if equilibrium is None:
+        equilibrium = solve_equilibrium(assemble(vessel))
     if hydro is None and vessel.hydro.enabled:
         hydro = load_hull_hydrodynamics(vessel, equilibrium)
     check_sea(sea, speed, dt, hydro)
@@ -160,8 +188,10 @@ def simulate(
     integrate_steps = model.code.integrate_steps
     integrate_steps(y.copy(), 0, 0, dt, waves, kernel_half, velocity, radiation_ss, model.params,
                     1, np.empty((1, layout.n_out)), False)
-    n_samples = n_steps // log_every + 1
-    log_rows = np.empty((n_samples, layout.n_out))
+    chunk_steps = max(log_every, int(round(options.chunk_s / dt)) // log_every * log_every)
+    chunk_rows = np.empty((chunk_steps // log_every + 1, layout.n_out))
+    kept: list[np.ndarray] = []
+    statistics = RunningStatistics(layout.channel_names, after_s=options.ramp_s)
     timings = {"setup": _time.perf_counter() - t0, "integration": 0.0, "logging": 0.0}
 
     writer = None
@@ -172,12 +202,12 @@ def simulate(
             channels=layout.channels,
             panel_titles=layout.panel_titles,
             log_rate_hz=options.log_rate_hz,
-            metadata=_run_metadata(vessel, sea, options, equilibrium, hydro, kernel_half, radiation_ss),
+            metadata=run_metadata(vessel, sea, options, equilibrium, hydro, kernel_half, radiation_ss),
         )
-    chunk_steps = max(log_every, int(round(options.chunk_s / dt)) // log_every * log_every)
     n_logged = 0
     status = STATUS_OK
     n_done = 0
+    stopped = False
     bar = _progress(options, vessel.name)
     try:
         while n_done < n_steps and status == STATUS_OK:
@@ -185,11 +215,14 @@ def simulate(
             t1 = _time.perf_counter()
             status, steps, logged = integrate_steps(
                 y, n_done, n_last, dt, waves, kernel_half, velocity, radiation_ss, model.params,
-                log_every, log_rows[n_logged:], n_last == n_steps,
+                log_every, chunk_rows, n_last == n_steps,
             )
             t2 = _time.perf_counter()
-            block = log_rows[n_logged : n_logged + logged]
+            block = chunk_rows[:logged]
             block_time = np.arange(n_logged, n_logged + logged) * (log_every * dt)
+            statistics.update(block_time, block)
+            if options.keep_traces:
+                kept.append(block.copy())
             if writer is not None and logged > 0:
                 writer.write_block(block_time, block)
             if on_block is not None and logged > 0:
@@ -203,28 +236,42 @@ def simulate(
             timings["logging"] += _time.perf_counter() - t2
             if bar is not None:
                 bar.update(steps * dt)
+    except KeyboardInterrupt:
+        stopped = True
     finally:
         if bar is not None:
             bar.close()
         if writer is not None:
             writer.close()
-    traces = _traces(log_rows[:n_logged], log_every * dt, vessel, equilibrium)
-    if status != STATUS_OK:
-        where = f" (log kept: {log_path})" if log_path is not None else ""
-        raise DivergenceError(
-            f"run stopped at t = {n_done * dt:.3f} s: {layout.status_messages()[status]}; "
-            f"reduce --dt, the sea state or the speed{where}"
-        )
-    return RunResult(traces, equilibrium, sea, options, None if log_path is None else Path(log_path), timings)
+    traces = None
+    if options.keep_traces:
+        rows = np.concatenate(kept) if kept else np.empty((0, layout.n_out))
+        traces = _traces(rows, log_every * dt, vessel, equilibrium)
+    where = f" (log kept: {log_path})" if log_path is not None else ""
+    if stopped:
+        result_status, message = STOPPED, f"run interrupted at t = {n_done * dt:.3f} s{where}"
+    elif status != STATUS_OK:
+        result_status = DIVERGED
+        message = (f"run stopped at t = {n_done * dt:.3f} s: {layout.status_messages()[status]}; "
+                   f"reduce --dt, the sea state or the speed{where}")
+    else:
+        result_status, message = COMPLETED, f"completed {n_done * dt:g} s"
+    return RunResult(result_status, message, traces, statistics, equilibrium, sea, options,
+                     None if log_path is None else Path(log_path), n_done * dt, timings)
 
 
-def _run_metadata(vessel: Vessel, sea: WaveComponents, options: RunOptions, equilibrium: Equilibrium,
-                  hydro: HullHydrodynamics | None, kernel_half: np.ndarray,
-                  radiation_ss: np.ndarray) -> dict[str, dict[str, str]]:
-    """The MCAP metadata records of a run: everything needed to repeat it."""
+def run_metadata(vessel: Vessel, sea: WaveComponents, options: RunOptions, equilibrium: Equilibrium,
+                 hydro: HullHydrodynamics | None, kernel_half: np.ndarray,
+                 radiation_ss: np.ndarray) -> dict[str, dict[str, str]]:
+    """The MCAP metadata records of a run: everything needed to repeat it (:func:`case_from_log`).
+
+    ``vessel.toml`` is the vessel as it ran, after every override; ``vessel.source_toml``
+    the text of the file it was read from ("" for a vessel made in Python).
+    """
     return {
-        "vessel": {"name": vessel.name, "toml": vessel_toml_text(vessel)},
-        "sea": _sea_metadata(sea, vessel.speed_m_s),
+        "vessel": {"name": vessel.name, "toml": resolved_toml(vessel), "source_toml": vessel_toml_text(vessel),
+                   "source_path": vessel.source_path or ""},
+        "sea": sea_record(sea, vessel.speed_m_s),
         "run": {k: repr(v) for k, v in asdict(options).items()},
         "equilibrium": {
             "heave_m": repr(equilibrium.heave_m), "trim_rad": repr(equilibrium.trim_rad),
@@ -239,6 +286,27 @@ def _run_metadata(vessel: Vessel, sea: WaveComponents, options: RunOptions, equi
             "kernel_lags": str(kernel_half.shape[0]),
         },
     }
+
+
+def case_from_log(path: str | Path) -> tuple[Vessel, WaveComponents, RunOptions]:
+    """The vessel, sea and options a run log records, to run the same case again.
+
+    Raises :class:`ConfigError` or :class:`ses_sim.mcap_log.LogFileError` with a
+    one-line message when the log does not hold them.
+    """
+    meta = read_metadata(path)
+    try:
+        vessel_record, sea_rec, run_record = meta["vessel"], meta["sea"], meta["run"]
+        options = RunOptions(**{k: ast.literal_eval(v) for k, v in run_record.items()})
+    except (KeyError, TypeError, ValueError, SyntaxError) as err:
+        raise ConfigError(f"--from {path}: the log has no complete run record ({err}): it was not written "
+                          "by this version of ses-sim") from None
+    vessel = vessel_from_toml(vessel_record.get("toml", ""), source=f"{path} (vessel record)",
+                              source_path=vessel_record.get("source_path") or None)
+    sea = sea_from_record(sea_rec)
+    if sea is None:
+        raise ConfigError(f"--from {path}: the log's sea record holds no wave components")
+    return vessel, sea, options
 
 
 def _progress(options: RunOptions, name: str):

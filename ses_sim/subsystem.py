@@ -26,7 +26,7 @@ for how to add one.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, Mapping
+from typing import TYPE_CHECKING, Callable, Mapping
 
 import numpy as np
 from numba import njit
@@ -128,8 +128,9 @@ class WaveTerm:
 class Limit:
     """A physical range the run must stay in: ``|signal| <= max_abs`` and ``signal > P[min_param]``.
 
-    ``min_param`` is a qualified parameter name (``"cushion.v_min"``); ``message``
-    names the cause when the run stops there.
+    ``signal`` is a logged channel (the check reads the output row); ``min_param`` a
+    qualified parameter name (``"cushion.v_min"``); ``message`` names the cause when
+    the run stops there.
     """
 
     signal: str
@@ -212,10 +213,6 @@ class Subsystem:
 
     def panels(self) -> dict[str, str]:
         """Plot panels this subsystem adds: key -> title."""
-        return {}
-
-    def metadata(self) -> dict[str, Any]:
-        """What the run log records about this subsystem beyond its config."""
         return {}
 
     # --- static equilibrium ----------------------------------------------------

@@ -23,15 +23,67 @@ SUMMARY_ROWS = (
 )
 
 
-def statistics(traces: xr.Dataset, after_s: float = 0.0) -> xr.Dataset:
-    """Mean, standard deviation (RMS about the mean) and max |x| per channel after ``after_s``.
+class RunningStatistics:
+    """Mean, RMS about the mean and max |x| of every channel, accumulated block by block.
 
-    Heave and pitch are measured from the equilibrium, so their RMS is about zero;
-    pressures are fluctuations about their mean.
+    Samples before ``after_s`` (the ramp) are left out, unless the run ends before
+    it, in which case the whole run is used. Heave and pitch are measured from the
+    equilibrium; pressures fluctuate about their mean. The sums
+    are shifted by the first sample of each channel, so that the variance of a
+    channel with a large mean (the pressures) keeps its digits.
     """
-    tr = traces.sel(time=slice(after_s, None))
-    mean = tr.mean("time")
-    return xr.concat([mean, tr.std("time"), abs(tr).max("time")], dim=xr.DataArray(["mean", "rms", "max_abs"], dims="stat"))
+
+    def __init__(self, names, after_s: float = 0.0) -> None:
+        self.names = tuple(names)
+        self.after_s = after_s
+        self._all = _Moments(len(self.names))
+        self._after = _Moments(len(self.names))
+        self.t_end = 0.0
+
+    def update(self, time_s: np.ndarray, rows: np.ndarray) -> None:
+        if time_s.size == 0:
+            return
+        self.t_end = float(time_s[-1])
+        self._all.add(rows)
+        self._after.add(rows[time_s >= self.after_s])
+
+    @property
+    def span_after_s(self) -> float:
+        """Start of the window the statistics cover [s] (0 if the run ended before the ramp did)."""
+        return self.after_s if self._after.n > 0 else 0.0
+
+    def dataset(self) -> xr.Dataset:
+        """The statistics as a dataset: one variable per channel along ``stat`` = mean, rms, max_abs."""
+        m = self._after if self._after.n > 0 else self._all
+        mean, rms, max_abs = m.result()
+        data = {name: ("stat", [mean[i], rms[i], max_abs[i]]) for i, name in enumerate(self.names)}
+        return xr.Dataset(data, coords={"stat": ["mean", "rms", "max_abs"]})
+
+
+class _Moments:
+    def __init__(self, n: int) -> None:
+        self.n = 0
+        self.shift = np.zeros(n)
+        self.s1 = np.zeros(n)
+        self.s2 = np.zeros(n)
+        self.max_abs = np.zeros(n)
+
+    def add(self, rows: np.ndarray) -> None:
+        if rows.shape[0] == 0:
+            return
+        if self.n == 0:
+            self.shift = rows[0].copy()
+        d = rows - self.shift
+        self.n += rows.shape[0]
+        self.s1 += d.sum(axis=0)
+        self.s2 += (d * d).sum(axis=0)
+        self.max_abs = np.maximum(self.max_abs, np.abs(rows).max(axis=0))
+
+    def result(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        n = max(self.n, 1)
+        mean_d = self.s1 / n
+        var = np.maximum(self.s2 / n - mean_d * mean_d, 0.0)
+        return self.shift + mean_d, np.sqrt(var), self.max_abs
 
 
 def equilibrium_table(eq: Equilibrium) -> str:
@@ -58,10 +110,14 @@ def equilibrium_table(eq: Equilibrium) -> str:
 
 
 def summary_table(result) -> str:
-    """The short table ``ses-sim run`` prints: equilibrium, then RMS and max per channel."""
-    t_end = float(result.traces.time[-1])
-    after = result.options.ramp_s if result.options.ramp_s < t_end else 0.0
-    stats = statistics(result.traces, after_s=after)
+    """The short table ``ses-sim run`` prints: equilibrium, then RMS and max per channel.
+
+    From the statistics the run accumulated (:class:`RunningStatistics`): the run
+    need not keep its traces.
+    """
+    t_end = result.statistics.t_end
+    after = result.statistics.span_after_s
+    stats = result.statistics.dataset()
     span = f"after the {after:g} s ramp" if after > 0 else "over the whole run"
     lines = [equilibrium_table(result.equilibrium), "",
              f"response {span} ({result.sea.kind} sea, {result.equilibrium.model.vessel.operation.speed_kn:g} kn):",

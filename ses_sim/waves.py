@@ -1,6 +1,6 @@
 """Long-crested head-sea waves and the precomputed wave terms of a run.
 
-Conventions (DESIGN.md §1, §5)
+Conventions (docs/model.md, Conventions and Waves)
 ------------------------------
 * Body frame, x forward, moving with the craft at speed ``U``; origin at the
   longitudinal position of the centre of gravity.  Waves travel towards −x.
@@ -32,6 +32,7 @@ or sum the components directly.
 from __future__ import annotations
 
 import functools
+import json
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -73,6 +74,10 @@ an even row."""
 # --------------------------------------------------------------------------
 # Components
 # --------------------------------------------------------------------------
+#: the arrays of a WaveComponents, in its field order
+_COMPONENT_ARRAYS = ("omega", "amplitude", "phase", "wavenumber")
+
+
 # eq=False: a generated __eq__ would compare arrays element-wise and fail in
 # a boolean context; identity is what a frozen run input needs.
 @dataclass(frozen=True, eq=False)
@@ -107,7 +112,7 @@ class WaveComponents:
 
     def __post_init__(self) -> None:
         n = None
-        for name in ("omega", "amplitude", "phase", "wavenumber"):
+        for name in _COMPONENT_ARRAYS:
             arr = np.array(getattr(self, name), dtype=np.float64, copy=True)
             if arr.ndim != 1:
                 raise ValueError(f"WaveComponents.{name} must be 1-D, got shape {arr.shape}")
@@ -172,6 +177,33 @@ def _group_velocity(omega: np.ndarray, k: np.ndarray, depth_m: float) -> np.ndar
 def encounter_frequency(components: WaveComponents, speed_m_s: float) -> np.ndarray:
     """Encounter frequencies ``ω_e = ω + k U`` [rad/s] in head seas."""
     return components.omega + components.wavenumber * speed_m_s
+
+
+def sea_record(components: WaveComponents, speed_m_s: float) -> dict[str, str]:
+    """The log's record of a sea: kind, generation parameters, speed and every component.
+
+    Values are strings (MCAP metadata); the arrays and the parameters are JSON, whose
+    floats round-trip exactly, so :func:`sea_from_record` rebuilds the same sea.
+    """
+    def plain(v: Any) -> Any:
+        return v.item() if isinstance(v, np.generic) else v
+
+    return {
+        "kind": components.kind,
+        "speed_m_s": repr(float(speed_m_s)),
+        "n_components": str(components.n_components),
+        "parameters": json.dumps({k: plain(v) for k, v in components.parameters.items()}),
+        **{name: json.dumps(getattr(components, name).tolist()) for name in _COMPONENT_ARRAYS},
+    }
+
+
+def sea_from_record(record: dict[str, str]) -> WaveComponents | None:
+    """The sea of a :func:`sea_record`; None if the record does not hold one."""
+    try:
+        arrays = {name: np.array(json.loads(record[name]), dtype=float) for name in _COMPONENT_ARRAYS}
+        return WaveComponents(**arrays, kind=record["kind"], parameters=json.loads(record.get("parameters", "{}")))
+    except (KeyError, ValueError, TypeError):
+        return None
 
 
 def calm() -> WaveComponents:
@@ -387,7 +419,7 @@ def irregular(spectrum: str, hs_m: float, tp_s: float, gamma: float = 3.3, seed:
     more (their variance grows like ∫ω_e² S dω, ω_e ≈ ω²U/g), so they depend on
     ``omega_max``: set it explicitly when seal rates matter.
 
-    Sampling (DESIGN §5) — the choice is automatic:
+    Sampling (docs/model.md, Waves) — the choice is automatic:
 
     * **Uniform grid** when it does not repeat within the run, i.e. when the
       encounter-frequency spacing satisfies ``Δω_e ≤ 2π/duration`` with at

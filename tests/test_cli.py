@@ -146,7 +146,7 @@ def test_hydro_inspect_bad_file_is_one_line(tmp_path):
     import numpy as np
     from importlib import resources
 
-    from hydro.dataset import read_hydro, write_hydro
+    from ses_sim.hydro.dataset import read_hydro, write_hydro
 
     ds = read_hydro(resources.files("ses_sim.vessels") / "ses35.hydro.nc")
     ds["radiation_damping"][5, 0, 0] = np.nan
@@ -193,7 +193,7 @@ def test_corrupt_hydro_file_in_the_default_sea_is_one_line(tmp_path):
 def test_hydro_file_without_froude_krylov_at_speed_is_one_line(tmp_path):
     from importlib import resources
 
-    from hydro.dataset import read_hydro, write_hydro
+    from ses_sim.hydro.dataset import read_hydro, write_hydro
 
     ds = read_hydro(resources.files("ses_sim.vessels") / "ses35.hydro.nc").drop_vars("froude_krylov")
     f = tmp_path / "no_fk.nc"

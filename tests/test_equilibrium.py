@@ -27,7 +27,7 @@ def test_force_and_moment_balance(ses35, eq):
     draft = h.draft_m - eq.heave_m
     buoyancy = ses35.environment.rho_water_kg_m3 * g * 2 * h.beam_m * h.length_m * draft
     assert buoyancy + lift == pytest.approx(weight, rel=1e-10)
-    assert 0.75 < lift / weight < 0.85  # about 80 % on the cushion (DESIGN.md §9)
+    assert 0.75 < lift / weight < 0.85  # about 80 % on the cushion (the ses35 provenance)
     # symmetric cushion and hulls about the CG: no trim
     assert abs(eq.trim_rad) < 1e-9
     assert eq.output("f_seal_heave") == 0.0  # the bag's edge is clear of the water at rest

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hydro.kernels import ogilvie_check, retardation_kernels
+from ses_sim.hydro.kernels import ogilvie_check, retardation_kernels
 from ses_sim.equilibrium import solve_equilibrium
 from ses_sim.errors import HydroDataError
 from ses_sim.hull import check_hydro_matches, kernel_at_half_steps, load_hull_hydrodynamics

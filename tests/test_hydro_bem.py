@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from hydro.bem import solve_body, solve_demihull, solve_twin_hulls
-from hydro.dataset import from_capytaine, validate_hydro
-from hydro.kernels import ogilvie_check, retardation_kernels
-from hydro.mesh import box_demihull_mesh, demihull_lid, resolved_omega_max
+from ses_sim.hydro.bem import solve_body, solve_demihull, solve_twin_hulls
+from ses_sim.hydro.dataset import from_capytaine, validate_hydro
+from ses_sim.hydro.kernels import ogilvie_check, retardation_kernels
+from ses_sim.hydro.mesh import box_demihull_mesh, demihull_lid, resolved_omega_max
 
 RHO, G = 1025.0, 9.81
 L, B, T, P = 6.0, 0.5, 0.4, 0.25   # 152 hull + 48 lid panels, resolves 5.55 rad/s
@@ -88,13 +88,14 @@ def test_wigley_shape_reaches_the_solver():
     assert ds.displaced_volume.item() == pytest.approx(2 * 4 / 9 * L * B * T, rel=0.04)
 
 
-def test_unresolved_frequencies_dropped_on_request_and_summary_printed(capsys):
+def test_unresolved_frequencies_dropped_on_request_and_summary_logged(caplog):
     w_max = resolved_omega_max(P, G)
     omega = np.array([1.0, 2.0, 1.05 * w_max, 1.2 * w_max])
-    ds = solve_demihull(L, B, T, 0.0, omega, P, rho=RHO, g=G, unresolved="drop", progress=True)
+    with caplog.at_level("INFO", logger="ses_sim.hydro.bem"):
+        ds = solve_demihull(L, B, T, 0.0, omega, P, rho=RHO, g=G, unresolved="drop", progress=False)
     np.testing.assert_array_equal(ds.omega.values, [1.0, 2.0])
     assert "2 of 4 frequencies resolved" in ds.attrs["resolution_summary"]
-    assert ds.attrs["resolution_summary"] in capsys.readouterr().err
+    assert ds.attrs["resolution_summary"] in caplog.messages
     with pytest.raises(ValueError, match=r"exceeds what panels of 0\.250 m resolve"):
         solve_demihull(L, B, T, 0.0, 1.1 * omega[2:], P, unresolved="drop", progress=False)
     with pytest.raises(ValueError, match="unresolved='ignore'"):

@@ -7,9 +7,9 @@ import pytest
 import xarray as xr
 import capytaine as cpt
 
-from hydro import cache as bem_cache
-from hydro.bem import solve_demihull
-from hydro.mesh import box_demihull_mesh, demihull_lid
+from ses_sim.hydro import cache as bem_cache
+from ses_sim.hydro.bem import solve_demihull
+from ses_sim.hydro.mesh import box_demihull_mesh, demihull_lid
 
 RHO, G = 1025.0, 9.81
 L, B, T, P = 2.0, 0.5, 0.4, 0.25          # 48 hull + 16 lid panels: fast solves
@@ -80,10 +80,11 @@ def test_second_identical_call_skips_capytaine(tmp_path, monkeypatch):
         solve_demihull(L, B, T, 0.0, OMEGA, P, rho=RHO, g=G, progress=False, cache=False)
 
 
-def test_hit_reported_on_progress_and_no_cache_written_when_off(tmp_path, capsys):
+def test_hit_logged_and_no_cache_written_when_off(tmp_path, caplog):
     solve_demihull(L, B, T, 0.0, OMEGA, P, progress=False, cache=tmp_path)
-    solve_demihull(L, B, T, 0.0, OMEGA, P, progress=True, cache=tmp_path)
-    assert "BEM cache hit" in capsys.readouterr().err
+    with caplog.at_level("INFO", logger="ses_sim.hydro.bem"):
+        solve_demihull(L, B, T, 0.0, OMEGA, P, progress=False, cache=tmp_path)
+    assert any("BEM cache hit" in m for m in caplog.messages)
     off = tmp_path / "off"
     off.mkdir()
     solve_demihull(L, B, T, 0.0, OMEGA, P, progress=False, cache=False)

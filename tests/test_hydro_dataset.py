@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from hydro.dataset import from_capytaine, load_hydro, read_hydro, validate_hydro, write_hydro
+from ses_sim.hydro.dataset import from_capytaine, load_hydro, read_hydro, validate_hydro, write_hydro
 
 DOFS = ["Heave", "Pitch"]
 

@@ -8,9 +8,9 @@ import pytest
 import xarray as xr
 from scipy.integrate import cumulative_trapezoid
 
-from hydro.dataset import load_hydro, validate_hydro
-from hydro.forward_speed import apply_forward_speed, forward_speed_kernels, ogilvie_check_speed
-from hydro.kernels import encounter_frequency, retardation_kernels
+from ses_sim.hydro.dataset import load_hydro, validate_hydro
+from ses_sim.hydro.forward_speed import apply_forward_speed, forward_speed_kernels, ogilvie_check_speed
+from ses_sim.hydro.kernels import encounter_frequency, retardation_kernels
 
 U = 50 * 1852 / 3600  # 50 kn [m/s]
 HP = dict(influenced_dof="Heave", radiating_dof="Pitch")
@@ -64,7 +64,7 @@ def test_ogilvie_pair_holds_at_speed_with_c_inf(ds0, ds_u):
     # zero-speed Kramers-Kronig residual of A33.
     assert check.attrs["max_added_mass_error"] < 0.04
     assert check.attrs["max_damping_error"] < 5e-3
-    # DESIGN.md's C55 = -U^2 A33_inf leaves U^2 (A33(0) - A33_inf)/omega^2 unexplained.
+    # The textbook C55 = -U^2 A33_inf leaves U^2 (A33(0) - A33_inf)/omega^2 unexplained.
     a_inf33 = float(ds0.added_mass_inf.sel(influenced_dof="Heave", radiating_dof="Heave"))
     wrong = ds_u.copy()
     wrong["stiffness_inf"] = ds_u.stiffness_inf * a_inf33 / ds_u.attrs["a33_zero_frequency"]

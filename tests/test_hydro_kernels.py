@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from hydro.kernels import (added_mass_from_kernel, damping_from_kernel, encounter_frequency,
+from ses_sim.hydro.kernels import (added_mass_from_kernel, damping_from_kernel, encounter_frequency,
                            retardation_kernels)
 
 DOFS = ["Heave", "Pitch"]

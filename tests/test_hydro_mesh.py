@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import capytaine as cpt
 
-from hydro.hydrostatics import hull_hydrostatics
-from hydro.mesh import (box_demihull_mesh, demihull_lid, demihull_mesh, max_panel_size,
+from ses_sim.hydro.hydrostatics import hull_hydrostatics
+from ses_sim.hydro.mesh import (box_demihull_mesh, demihull_lid, demihull_mesh, max_panel_size,
                         resolution_report, resolved_frequencies, resolved_omega_max,
                         twin_hull_mesh, wigley_demihull_mesh, wigley_half_breadth, wigley_lid)
 

@@ -6,8 +6,8 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from hydro.dataset import load_hydro
-from hydro.quality import (box_irregular_frequency, clean_irregular, detect_irregular,
+from ses_sim.hydro.dataset import load_hydro
+from ses_sim.hydro.quality import (box_irregular_frequency, clean_irregular, detect_irregular,
                            format_report, kernel_quality_report)
 
 HH = dict(influenced_dof="Heave", radiating_dof="Heave")
@@ -50,7 +50,7 @@ def test_spike_in_b33_is_detected_and_removed(ds0):
 
 
 def test_no_lid_flags_the_irregular_band(ds0):
-    assert box_irregular_frequency(35.0, 1.0, 1.4) == pytest.approx(5.5, abs=0.1)  # DESIGN.md §10
+    assert box_irregular_frequency(35.0, 1.0, 1.4) == pytest.approx(5.5, abs=0.1)  # docs/model.md, BEM data
     # ses35's own (7.4 rad/s) is above its BEM range: a wider box puts it inside.
     w_irr = box_irregular_frequency(35.0, 1.6, 1.4)
     fake = ds0.assign_attrs(beam_m=1.6, draft_m=1.4, source="lid=False")
@@ -91,8 +91,8 @@ def test_nan_is_rejected(ds0):
 
 
 def test_plot_hydro_writes_png(ds0, tmp_path):
-    from hydro.forward_speed import apply_forward_speed, forward_speed_kernels
-    from hydro.plots import plot_hydro
+    from ses_sim.hydro.forward_speed import apply_forward_speed, forward_speed_kernels
+    from ses_sim.hydro.plots import plot_hydro
 
     u = 25.72
     k = forward_speed_kernels(ds0, u, np.arange(0, 30.0, 0.01))

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from hydro.dataset import load_hydro
-from hydro.forward_speed import apply_forward_speed, forward_speed_kernels
-from hydro.kernels import pair_scales, retardation_kernels
-from hydro.state_space import (PairRealization, RadiationStateSpace, SharedStates, _basis, _realize,
+from ses_sim.hydro.dataset import load_hydro
+from ses_sim.hydro.forward_speed import apply_forward_speed, forward_speed_kernels
+from ses_sim.hydro.kernels import pair_scales, retardation_kernels
+from ses_sim.hydro.state_space import (PairRealization, RadiationStateSpace, SharedStates, _basis, _realize,
                                _upper_poles, _vector_fit, added_mass_damping, fit_radiation, fit_radiation_at_speed,
                                frequency_response, is_passive, simulate_response, speed_terms)
 

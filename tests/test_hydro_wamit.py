@@ -6,10 +6,10 @@ import xarray as xr
 import capytaine as cpt
 from capytaine.io.wamit import export_to_wamit, export_wamit_hst
 
-from hydro.bem import solve_body
-from hydro.dataset import from_capytaine
-from hydro.mesh import box_demihull_mesh, demihull_lid
-from hydro.wamit import read_wamit
+from ses_sim.hydro.bem import solve_body
+from ses_sim.hydro.dataset import from_capytaine
+from ses_sim.hydro.mesh import box_demihull_mesh, demihull_lid
+from ses_sim.hydro.wamit import read_wamit
 
 RHO, G, L = 1025.0, 9.81, 2.5
 TWO_PI = 2 * np.pi

@@ -155,7 +155,7 @@ def test_hull_transform_moves_the_bow_by_heave_and_pitch(rrd, run_log, vessel):
     # float32 storage: relative 1e-7 of 17.5 m.
     assert bow[2] == pytest.approx(heave - x_bow * math.sin(pitch), abs=1e-5)
     assert bow[0] == pytest.approx(x_bow * math.cos(pitch), abs=1e-5)
-    # Bow down for positive pitch: the sign convention of DESIGN.md §1.
+    # Bow down for positive pitch: the sign convention of docs/model.md (Conventions).
     assert (bow[2] - heave) * pitch < 0
 
 
@@ -223,7 +223,7 @@ def test_unmatched_sea_falls_back_to_the_logged_points(run_log, vessel, tmp_path
     """A sea that does not reproduce the log is not drawn: the line through the log is."""
     ds = read_log(run_log[0], groups=[SCALARS])
     sea = json.loads(ds.attrs["sea"])
-    sea["period_s"] = repr(float(sea["period_s"]) * 1.1)
+    sea["omega"] = json.dumps([w / 1.1 for w in json.loads(sea["omega"])])  # a longer period than ran
     ds.attrs["sea"] = json.dumps(sea)
     path = tmp_path / "fallback.rrd"
     rec = rr.RecordingStream(replay.APPLICATION_ID)

@@ -6,7 +6,7 @@ Each test evaluates the whole generated right-hand side (:func:`ses_sim.model.ev
 of a ses35 variant at a chosen state and wave row, and compares its channels and
 state derivatives with values computed *here*, from the formulas of
 ``docs/model.md`` and the numbers of the vessel config, without calling any of the
-library's kernels (``seals.finger``, ``seals.bag``, ``ses_sim.plenum``, the subsystem
+library's kernels (``ses_sim.seals.finger``, ``ses_sim.seals.bag``, ``ses_sim.plenum``, the subsystem
 stages). Only the equilibrium entries (``z3_eq``, ``z5_eq``, the inner-water
 depression) are taken from the model: they define the operating point, not the
 physics under test.

@@ -1,4 +1,4 @@
-"""Bow finger seal: gap, bend-back and leakage (kernels in :mod:`seals.finger`).
+"""Bow finger seal: gap, bend-back and leakage (kernels in :mod:`ses_sim.seals.finger`).
 
 With the water above the finger tips the fingers bend back and the cushion's
 forward end moves forward along the finger line (``x_cushion_fwd``), which the
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from seals.finger import finger_seal
+from ses_sim.seals.finger import finger_seal
 
 from ..plenum import seal_leakage
 from ..subsystem import Channel, Contribution, Stage, Subsystem, WaveTerm

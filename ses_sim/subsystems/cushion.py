@@ -1,4 +1,4 @@
-"""Cushion plenum: air mass, volume, pressure and lift of the cushion (Moulijn 2000, eq. 3–10).
+"""Cushion plenum: air mass, volume, pressure and lift of the cushion (Moulijn 1997, eq. 3–10).
 
 The state is the cushion's air mass; the adiabatic law gives the pressure from mass
 and volume. The volume is the footprint times the air height above the depressed

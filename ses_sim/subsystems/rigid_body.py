@@ -1,4 +1,4 @@
-"""Rigid body: heave and pitch of the whole craft (Cummins 1962; Moulijn 2000, eq. 1–2).
+"""Rigid body: heave and pitch of the whole craft (Cummins 1962; Moulijn 1997, eq. 1–2).
 
 ``(M + A∞) η̈ = Σ F``: the forces of every other subsystem arrive through the summed
 signals ``force_heave`` and ``force_pitch``; gravity is this subsystem's own

@@ -1,4 +1,4 @@
-"""Stern bag seal, the simple model: fixed volumes, hull-fixed lower edge (kernels in :mod:`seals.bag`).
+"""Stern bag seal, the simple model: fixed volumes, hull-fixed lower edge (kernels in :mod:`ses_sim.seals.bag`).
 
 The bag's volumes go to the bag plenum (its pressure) and the cushion (the volume it
 takes); its contact with the water pushes the hull up at the edge; its gap leaks
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from seals.bag import simple_bag_contact, simple_bag_volumes
+from ses_sim.seals.bag import simple_bag_contact, simple_bag_volumes
 
 from ..plenum import seal_leakage
 from ..subsystem import Channel, Contribution, Stage, Subsystem, WaveTerm

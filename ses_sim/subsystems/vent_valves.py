@@ -4,10 +4,10 @@ After Sørensen & Egeland (1995) and Söding's SEDOS ride-control valves. Each v
 station x has an effective area between 0 and its maximum, around a bias opening:
 
 * controller: ``A_cmd = A_bias + K_p (p_c − p̄_c) + K_a ā_x``, clipped to
-  ``[0, A_max]``, where ``p̄_c`` is the cushion pressure through a washout
-  (first-order low-pass, time constant ``T_w``: the controller acts on the pressure's
-  fluctuation, not its mean) and ``ā_x`` the vertical acceleration at the station
-  through a first-order low-pass (``T_a``). Rising pressure or upward acceleration
+  ``[0, A_max]``, where ``p̄_c`` is the cushion pressure through a first-order
+  low-pass (time constant ``T_w``), so that ``p_c − p̄_c`` is its washout (high-pass):
+  the controller acts on the pressure's fluctuation, not its mean; ``ā_x`` is the
+  vertical acceleration at the station through a first-order low-pass (``T_a``). Rising pressure or upward acceleration
   opens the valve, which lets air out and takes lift off.
 * actuator: first order, ``dA/dt = (A_cmd − A)/T_act``, limited to ``±rate``.
 * flow: the orifice law at the cushion density (``ses_sim.plenum.orifice_flow``),
@@ -99,9 +99,6 @@ class VentValve(Subsystem):
         on = self.vessel.ride_control.enabled
         return {self._s("pressure_filter"): trial.unknowns["p_cushion_eq"],
                 self._s("area_state"): self.config.bias_area_m2 if on else 0.0}
-
-    def metadata(self):
-        return {"enabled": self.vessel.ride_control.enabled}
 
 
 def make(vessel) -> list[Subsystem]:
