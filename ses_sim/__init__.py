@@ -37,10 +37,28 @@ def _source_tree_subpackages() -> None:
 
 _source_tree_subpackages()
 
-from . import waves  # noqa: E402
-from .config import load_vessel  # noqa: E402
-from .equilibrium import solve_equilibrium  # noqa: E402
-from .mcap_log import read_log  # noqa: E402
-from .run import RunOptions, RunResult, irregular_head_sea, simulate  # noqa: E402
+# the entry points are imported on first use, so that ``ses-sim vessels`` or a
+# module of the package alone does not pay for numba, xarray and SciPy
+_ENTRY_POINTS = {
+    "waves": ("ses_sim.waves", None),
+    "load_vessel": ("ses_sim.config", "load_vessel"),
+    "solve_equilibrium": ("ses_sim.equilibrium", "solve_equilibrium"),
+    "read_log": ("ses_sim.mcap_log", "read_log"),
+    "RunOptions": ("ses_sim.run", "RunOptions"),
+    "RunResult": ("ses_sim.run", "RunResult"),
+    "irregular_head_sea": ("ses_sim.run", "irregular_head_sea"),
+    "simulate": ("ses_sim.run", "simulate"),
+}
+__all__ = list(_ENTRY_POINTS)
 
-__all__ = ["waves", "load_vessel", "solve_equilibrium", "read_log", "RunOptions", "RunResult", "irregular_head_sea", "simulate"]
+
+def __getattr__(name: str):
+    if name not in _ENTRY_POINTS:
+        raise AttributeError(f"module 'ses_sim' has no attribute {name!r}")
+    import importlib
+
+    module_name, attribute = _ENTRY_POINTS[name]
+    module = importlib.import_module(module_name)
+    value = module if attribute is None else getattr(module, attribute)
+    globals()[name] = value
+    return value

@@ -156,9 +156,8 @@ def _run_case(args):
 
 
 def _cmd_run(args) -> int:
-    from .equilibrium import solve_equilibrium
+    from .equilibrium import equilibrium_of
     from .errors import ConfigError
-    from .model import assemble
     from .run import COMPLETED, simulate
     from .summary import summary_table
 
@@ -168,7 +167,7 @@ def _cmd_run(args) -> int:
         raise ConfigError(f"--out: folder {out.parent} does not exist")
     if args.from_log is not None and out.resolve() == args.from_log.resolve():
         raise ConfigError(f"--out: {out} is the log given to --from: give another --out")
-    equilibrium = solve_equilibrium(assemble(vessel))
+    equilibrium = equilibrium_of(vessel)
     live = None
     if args.rerun is not None:
         from .replay import LiveRerun, default_mode

@@ -85,6 +85,30 @@ class Equilibrium:
         return self.rest_state.copy()
 
 
+#: equilibria solved in this process: (resolved vessel TOML, generated source, parameters) -> Equilibrium
+_SOLVED: dict[tuple[str, str, bytes], Equilibrium] = {}
+
+
+def equilibrium_of(vessel) -> Equilibrium:
+    """``solve_equilibrium(assemble(vessel))``, solved once per configuration in this process.
+
+    Keyed by the resolved vessel TOML, the generated right-hand side of its layout
+    (which names every subsystem, registered ones included) and the packed parameters
+    (which a registered subsystem may take from elsewhere than the vessel file), so
+    that the cases of a study that differ only in the sea or the run options share
+    one equilibrium.
+    """
+    from .assembly import generate_source
+    from .config import resolved_toml
+    from .model import assemble
+
+    model = assemble(vessel)
+    key = (resolved_toml(vessel), generate_source(model.layout), model.params.tobytes())
+    if key not in _SOLVED:
+        _SOLVED[key] = solve_equilibrium(model)
+    return _SOLVED[key]
+
+
 def _trial(model: CraftModel, values: dict[str, float]) -> tuple[CraftModel, EquilibriumTrial, np.ndarray]:
     """Model with the trial's parameters, the trial (with first-pass outputs) and the rest state."""
     layout = model.layout

@@ -12,21 +12,23 @@ practical codes make.
 from __future__ import annotations
 
 import hashlib
+import logging
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from ses_sim.hydro.dataset import load_hydro
-from ses_sim.hydro.kernels import retardation_kernels
-
 from .config import Vessel
 from .equilibrium import Equilibrium
 from .errors import HydroDataError
+from .hydro.dataset import load_hydro
 from .model import CraftModel
 from .subsystems.rigid_body import rigid_body_mass_matrix
 from .waves import WaveComponents
+
+LOG = logging.getLogger(__name__)
 
 DOFS = ("Heave", "Pitch")
 #: how far the hydro file's draft and trim may differ from the solved equilibrium
@@ -55,21 +57,42 @@ class HullHydrodynamics:
         return _pairs(self.data[name])
 
 
-def load_hull_hydrodynamics(vessel: Vessel, equilibrium: Equilibrium) -> HullHydrodynamics:
-    """Read the vessel's hydro file and check it was built at this equilibrium."""
+#: hydro files read in this process: (path, mtime, size) -> (dataset, sha256)
+_READ: dict[tuple, tuple[xr.Dataset, str]] = {}
+#: fitted state-space systems of this process: (sha256, speed, tolerance) -> system matrix
+_FITS: dict[tuple, np.ndarray] = {}
+
+
+def read_hull_data(vessel: Vessel) -> tuple[xr.Dataset, str]:
+    """The vessel's hydro file as our data model, and its SHA-256; read once per process.
+
+    A file changed on disk (other modification time or size) is read again.
+    """
     path = vessel.hydro_path()
     if path is None:
         raise HydroDataError(f"{vessel.name}: hydro.file is not set: run `ses-sim hydro build {vessel.name}` "
                              "or set hydro.enabled = false")
     try:
-        ds = load_hydro(path, dofs=DOFS)
+        st = Path(path).stat()
     except FileNotFoundError:
         raise HydroDataError(f"hydro.file: {path} not found: build it with `ses-sim hydro build "
                              f"{vessel.source_path or vessel.name}`") from None
-    except ValueError as err:
-        raise HydroDataError(f"hydro.file: {str(err).splitlines()[0]}") from None
+    key = (str(Path(path).resolve()), st.st_mtime_ns, st.st_size)
+    if key not in _READ:
+        try:
+            ds = load_hydro(path, dofs=DOFS)
+        except (OSError, ValueError, KeyError, AttributeError) as err:
+            raise HydroDataError(f"hydro.file: {path} is not a readable hydro file ({str(err).splitlines()[0]}): "
+                                 f"rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`") from None
+        _READ[key] = (ds, hashlib.sha256(Path(path).read_bytes()).hexdigest())
+    return _READ[key]
+
+
+def load_hull_hydrodynamics(vessel: Vessel, equilibrium: Equilibrium) -> HullHydrodynamics:
+    """The vessel's hydro data (:func:`read_hull_data`), checked to be built at this equilibrium."""
+    ds, digest = read_hull_data(vessel)
+    path = vessel.hydro_path()
     check_hydro_matches(ds, vessel, equilibrium, str(path))
-    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
     return HullHydrodynamics(ds, str(path), digest, vessel.hydro.kernel_duration_s)
 
 
@@ -123,7 +146,8 @@ def kernel_at_half_steps(hydro: HullHydrodynamics, dt_s: float, speed_m_s: float
     At speed the kernel is that of ``B(ω; U) − B∞(U)`` with the Salvesen–Tuck–Faltinsen
     terms (:func:`ses_sim.hydro.forward_speed.forward_speed_kernels`).
     """
-    from ses_sim.hydro.forward_speed import forward_speed_kernels
+    from .hydro.forward_speed import forward_speed_kernels
+    from .hydro.kernels import retardation_kernels
 
     t = np.arange(0.0, hydro.kernel_duration_s + 0.25 * dt_s, 0.5 * dt_s)
     try:
@@ -143,7 +167,7 @@ def radiation_system_matrix(data: xr.Dataset, tolerance: float) -> np.ndarray:
     At speed the fit shares the heave states between the speed terms, which keeps
     the memory passive (:mod:`ses_sim.hydro.state_space`).
     """
-    from ses_sim.hydro.state_space import fit_radiation
+    from .hydro.state_space import fit_radiation
 
     try:
         fit = fit_radiation(data, dofs=DOFS, tolerance=tolerance)
@@ -160,6 +184,41 @@ def radiation_system_matrix(data: xr.Dataset, tolerance: float) -> np.ndarray:
     return np.ascontiguousarray(np.block([[A, B], [C, D]]))
 
 
+def fit_cache_dir() -> Path:
+    """Where fitted state-space systems are kept between processes."""
+    from .assembly import cache_dir
+
+    return cache_dir() / "fits"
+
+
+def cached_fit(hydro: HullHydrodynamics, data: xr.Dataset, speed_m_s: float, tolerance: float) -> np.ndarray:
+    """:func:`radiation_system_matrix`, fitted once per hydro file, speed and tolerance.
+
+    Kept in this process and on disk (``fits/`` of :func:`ses_sim.assembly.cache_dir`),
+    keyed by the file's SHA-256, the speed and the tolerance, so that the cases of a
+    study that differ in the sea (or in anything else the fit does not see) pay no fit.
+    """
+    key = (hydro.sha256, float(speed_m_s), float(tolerance))
+    if key in _FITS:
+        return _FITS[key]
+    name = hashlib.sha256(repr(key).encode()).hexdigest()[:24]
+    path = fit_cache_dir() / f"{name}.npy"
+    try:
+        system = np.load(path)
+    except (OSError, ValueError):
+        system = radiation_system_matrix(data, tolerance)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")
+            with open(tmp, "wb") as f:
+                np.save(f, system)
+            os.replace(tmp, path)
+        except OSError as err:  # a read-only cache costs a fit per process, nothing else
+            LOG.warning("state-space fit not cached (%s)", err)
+    _FITS[key] = system
+    return system
+
+
 def attach_hydrodynamics(
     model: CraftModel, hydro: HullHydrodynamics | None, sea: WaveComponents, dt_s: float, memory: bool = True
 ) -> tuple[CraftModel, np.ndarray, np.ndarray, np.ndarray | None]:
@@ -173,7 +232,7 @@ def attach_hydrodynamics(
     is empty. With ``hydro`` None (hull hydrodynamics switched off) the hull adds
     nothing.
     """
-    from ses_sim.hydro.forward_speed import apply_forward_speed
+    from .hydro.forward_speed import apply_forward_speed
 
     n_dof = len(DOFS)
     no_kernel = np.zeros((1, n_dof, n_dof))
@@ -192,7 +251,7 @@ def attach_hydrodynamics(
     if memory and model.vessel.hydro.radiation == "convolution":
         kernel = kernel_at_half_steps(hydro, dt_s, speed)
     elif memory:
-        state_space = radiation_system_matrix(data, model.vessel.hydro.state_space_tolerance)
+        state_space = cached_fit(hydro, data, speed, model.vessel.hydro.state_space_tolerance)
     mass = rigid_body_mass_matrix(model.vessel) + _pairs(data["added_mass_inf"])
     packed = model.with_params({
         "rigid_body.minv": np.linalg.inv(mass).ravel(),
@@ -213,9 +272,9 @@ def build_hull_hydrodynamics(vessel: Vessel, path: str | Path | None = None, pro
     (panel ≤ λ/8); the kernel's higher frequencies come from the stated tail of
     :func:`ses_sim.hydro.kernels.retardation_kernels`.
     """
-    from ses_sim.hydro.bem import solve_demihull
-    from ses_sim.hydro.dataset import write_hydro
-    from ses_sim.hydro.mesh import box_demihull_mesh, max_panel_size, resolved_omega_max
+    from .hydro.bem import solve_demihull
+    from .hydro.dataset import write_hydro
+    from .hydro.mesh import box_demihull_mesh, max_panel_size, resolved_omega_max
 
     from .model import assemble
     from .equilibrium import solve_equilibrium

@@ -87,7 +87,8 @@ def integrate_steps(
     Parameters
     ----------
     y : state at step ``n_first`` (overwritten with the state at the end).
-    waves : wave table rows at half steps, row ``2n + q`` at ``t_n + q dt/2``.
+    waves : wave table rows at half steps from step ``n_first`` on: row
+        ``2 (n − n_first) + q`` at ``t_n + q dt/2``.
     kernel_half : kernel at half-step lags (shape (1, n_dof, n_dof) of zeros: no memory).
     velocity : velocity history (rows up to ``n_first`` filled; this call fills more).
     radiation_ss : state-space radiation system matrix (the radiation subsystem).
@@ -121,7 +122,8 @@ def integrate_steps(
         if n == n_last and not log_end:
             break
         memory_history_sum(kernel_half, velocity, n, 0, dt, s0)
-        evaluate(y, waves[2 * n], s0, 0.0, radiation_ss, P, k1, o)
+        row = 2 * (n - n_first)
+        evaluate(y, waves[row], s0, 0.0, radiation_ss, P, k1, o)
         if n % log_every == 0:
             log_out[n_logged, :] = o
             n_logged += 1
@@ -134,13 +136,13 @@ def integrate_steps(
         memory_history_sum(kernel_half, velocity, n, 2, dt, s1)
         for i in range(n_state):
             ys[i] = y[i] + 0.5 * dt * k1[i]
-        evaluate(ys, waves[2 * n + 1], s_half, 0.25 * dt, radiation_ss, P, k2, o)
+        evaluate(ys, waves[row + 1], s_half, 0.25 * dt, radiation_ss, P, k2, o)
         for i in range(n_state):
             ys[i] = y[i] + 0.5 * dt * k2[i]
-        evaluate(ys, waves[2 * n + 1], s_half, 0.25 * dt, radiation_ss, P, k3, o)
+        evaluate(ys, waves[row + 1], s_half, 0.25 * dt, radiation_ss, P, k3, o)
         for i in range(n_state):
             ys[i] = y[i] + dt * k3[i]
-        evaluate(ys, waves[2 * n + 2], s1, 0.5 * dt, radiation_ss, P, k4, o)
+        evaluate(ys, waves[row + 2], s1, 0.5 * dt, radiation_ss, P, k4, o)
         for i in range(n_state):
             y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         store_velocity(y, velocity, n + 1)

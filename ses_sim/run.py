@@ -20,15 +20,15 @@ import numpy as np
 import xarray as xr
 
 from .config import Vessel, resolved_toml, vessel_from_toml, vessel_toml_text
-from .equilibrium import Equilibrium, solve_equilibrium
-from .errors import ConfigError, HydroDataError
-from .hull import HullHydrodynamics, attach_hydrodynamics, load_hull_hydrodynamics
+from .equilibrium import Equilibrium, equilibrium_of
+from .errors import ConfigError
+from .hull import HullHydrodynamics, attach_hydrodynamics, load_hull_hydrodynamics, read_hull_data
 from .integrator import STATUS_OK
 from .log_channels import RunLogWriter, SealGeometry
 from .mcap_log import read_metadata
-from .model import assemble
 from .summary import RunningStatistics
-from .waves import WaveComponents, default_frequency_range, irregular, sea_from_record, sea_record, wave_table
+from .waves import (CHUNK_STEP_MULTIPLE, WaveComponents, default_frequency_range, irregular, sea_from_record,
+                    sea_record, wave_table)
 
 
 @dataclass(frozen=True)
@@ -49,7 +49,9 @@ class RunOptions:
         skew ±U·A33∞ and dissipates nothing; C∞,55 = −U²A33(0) is the static Munk
         moment, so static pitch stability is the same either way).
     progress : show a progress bar.
-    chunk_s : simulated time integrated between two log writes [s].
+    chunk_s : simulated time integrated between two log writes [s], rounded to a whole
+        number of wave-table chunks (256 steps) and log samples; the wave table and the
+        log rows are held for one chunk at a time.
     keep_traces : keep the logged rows in memory and return them as ``traces`` (the
         CLI does not: it writes the log and accumulates the summary as it goes).
     """
@@ -99,7 +101,8 @@ class RunResult:
     options : the run options.
     log_path : the MCAP file written, if any (closed and readable, also after a stop).
     time_s : simulated time reached [s].
-    timings : wall-clock seconds per phase ("setup", "integration", "logging").
+    timings : wall-clock seconds per phase ("setup", "waves" (the wave table, made chunk
+        by chunk), "integration", "logging").
     """
 
     status: str
@@ -171,14 +174,13 @@ def simulate(
     dt = options.dt_s
     speed = vessel.speed_m_s
     if equilibrium is None:
-        equilibrium = solve_equilibrium(assemble(vessel))
+        equilibrium = equilibrium_of(vessel)
     if hydro is None and vessel.hydro.enabled:
         hydro = load_hull_hydrodynamics(vessel, equilibrium)
     check_sea(sea, speed, dt, hydro)
     model, kernel_half, radiation_ss, excitation = attach_hydrodynamics(equilibrium.model, hydro, sea, dt,
                                                                         memory=options.radiation_memory)
     layout = model.layout
-    waves = wave_table(sea, speed, dt, n_steps, layout.wave_terms, excitation, options.ramp_s).columns
     y = np.concatenate([equilibrium.state(), np.zeros(radiation_ss.shape[0] - layout.n_dof)])
     y[layout.state("heave")] = options.initial_heave_m
     y[layout.state("pitch")] = options.initial_pitch_rad
@@ -186,13 +188,16 @@ def simulate(
     # compile (or load from numba's cache) the stepper now, so that the integration
     # timing of a first run is not its compile time: zero steps, nothing logged
     integrate_steps = model.code.integrate_steps
-    integrate_steps(y.copy(), 0, 0, dt, waves, kernel_half, velocity, radiation_ss, model.params,
-                    1, np.empty((1, layout.n_out)), False)
-    chunk_steps = max(log_every, int(round(options.chunk_s / dt)) // log_every * log_every)
+    integrate_steps(y.copy(), 0, 0, dt, np.zeros((1, max(len(layout.wave_terms), 1))), kernel_half, velocity,
+                    radiation_ss, model.params, 1, np.empty((1, layout.n_out)), False)
+    # the wave table is made chunk by chunk as the integration goes (memory bounded by
+    # the chunk); chunks start on the table's re-evaluation rows and on log samples
+    multiple = math.lcm(log_every, CHUNK_STEP_MULTIPLE)
+    chunk_steps = max(1, round(options.chunk_s / dt / multiple)) * multiple
     chunk_rows = np.empty((chunk_steps // log_every + 1, layout.n_out))
     kept: list[np.ndarray] = []
     statistics = RunningStatistics(layout.channel_names, after_s=options.ramp_s)
-    timings = {"setup": _time.perf_counter() - t0, "integration": 0.0, "logging": 0.0}
+    timings = {"setup": _time.perf_counter() - t0, "waves": 0.0, "integration": 0.0, "logging": 0.0}
 
     writer = None
     if log_path is not None:
@@ -213,11 +218,16 @@ def simulate(
         while n_done < n_steps and status == STATUS_OK:
             n_last = min(n_done + chunk_steps, n_steps)
             t1 = _time.perf_counter()
+            waves = wave_table(sea, speed, dt, n_last - n_done, layout.wave_terms, excitation, options.ramp_s,
+                               first_step=n_done).columns
+            t_waves = _time.perf_counter()
             status, steps, logged = integrate_steps(
                 y, n_done, n_last, dt, waves, kernel_half, velocity, radiation_ss, model.params,
                 log_every, chunk_rows, n_last == n_steps,
             )
             t2 = _time.perf_counter()
+            timings["waves"] += t_waves - t1
+            t1 = t_waves
             block = chunk_rows[:logged]
             block_time = np.arange(n_logged, n_logged + logged) * (log_every * dt)
             statistics.update(block_time, block)
@@ -348,12 +358,7 @@ def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, 
     if hydro is not None:
         caps.append(float(hydro.data.omega.max()))
     elif vessel.hydro.enabled and vessel.hydro_path() is not None and vessel.hydro_path().is_file():
-        try:
-            with xr.open_dataset(vessel.hydro_path()) as ds:
-                caps.append(float(ds.omega.max()))
-        except (OSError, ValueError, KeyError, AttributeError):
-            raise HydroDataError(f"hydro.file: {vessel.hydro_path()} is not a readable hydro file: rebuild it "
-                                 f"with `ses-sim hydro build {vessel.source_path or vessel.name}`") from None
+        caps.append(float(read_hull_data(vessel)[0].omega.max()))
     return irregular(spectrum, hs_m, tp_s, gamma=gamma, seed=seed, duration_s=duration_s,
                      omega_max=min(caps), g=g, speed_m_s=vessel.speed_m_s)
 

@@ -70,6 +70,10 @@ _PHASOR_BLOCK = 512
 Even, so that the two-rows-per-pass loop of :func:`_phasor_sums` restarts on
 an even row."""
 
+CHUNK_STEP_MULTIPLE = _PHASOR_BLOCK // 2
+"""A chunk of a run's wave table starts at a multiple of this many steps: on a
+re-evaluation row, so that the chunks equal one table of the whole run."""
+
 
 # --------------------------------------------------------------------------
 # Components
@@ -611,9 +615,9 @@ class WaveTable:
 
 @numba.njit(cache=True, fastmath={"reassoc", "contract"})
 def _phasor_sums(omega_e: np.ndarray, amplitude: np.ndarray, phase: np.ndarray,
-                 coef_re: np.ndarray, coef_im: np.ndarray, h: float,
+                 coef_re: np.ndarray, coef_im: np.ndarray, h: float, i_first: int,
                  out: np.ndarray, c0: int) -> None:
-    """out[i, c0 + m] = Re Σ_j a_j e^{i(ω_ej t_i + ε_j)} C[m, j], t_i = i·h, m < 6.
+    """out[i, c0 + m] = Re Σ_j a_j e^{i(ω_ej t_i + ε_j)} C[m, j], t_i = (i_first + i)·h, m < 6.
 
     The phasors z_j = a_j e^{i(ω_ej t + ε_j)} advance by complex
     multiplication instead of a cos/sin each; every _PHASOR_BLOCK steps they
@@ -640,7 +644,7 @@ def _phasor_sums(omega_e: np.ndarray, amplitude: np.ndarray, phase: np.ndarray,
     c0r, c1r, c2r, c3r, c4r, c5r = coef_re[0], coef_re[1], coef_re[2], coef_re[3], coef_re[4], coef_re[5]
     c0i, c1i, c2i, c3i, c4i, c5i = coef_im[0], coef_im[1], coef_im[2], coef_im[3], coef_im[4], coef_im[5]
     for i0 in range(0, n_time, _PHASOR_BLOCK):
-        t0 = i0 * h
+        t0 = (i_first + i0) * h
         for j in range(n_comp):
             arg = omega_e[j] * t0 + phase[j]
             z_re[j] = amplitude[j] * math.cos(arg)
@@ -711,8 +715,8 @@ def _column_coefficients(components: WaveComponents, terms, excitation: np.ndarr
 
 
 def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_steps: int,
-               terms, excitation: np.ndarray | None, ramp_s: float) -> WaveTable:
-    """Precompute the wave terms of a run on the RK4 half-step grid.
+               terms, excitation: np.ndarray | None, ramp_s: float, first_step: int = 0) -> WaveTable:
+    """Precompute the wave terms of a run, or of a chunk of it, on the RK4 half-step grid.
 
     Parameters
     ----------
@@ -724,6 +728,10 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
         Integrator time step [s]; the table step is dt/2.
     n_steps : int
         Number of integrator steps N; the table has 2N + 1 rows.
+    first_step : int
+        Step the table starts at (a chunk of a run): rows at ``t = (2 first_step + i) dt/2``.
+        A multiple of ``CHUNK_STEP_MULTIPLE``, so that a run's chunks hold the same
+        numbers, bit for bit, as one table of the whole run.
     terms : sequence of ses_sim.subsystem.WaveTerm
         The columns: elevations at body-frame x [m], integrals ∬ζ dS over
         rectangles of the water plane [m³], excitation forces by DOF.
@@ -742,6 +750,8 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
     """
     if dt_s <= 0.0 or n_steps < 0:
         raise ValueError("need dt_s > 0 and n_steps >= 0")
+    if first_step % CHUNK_STEP_MULTIPLE:
+        raise ValueError(f"first_step {first_step} is not a multiple of {CHUNK_STEP_MULTIPLE}")
     for term in terms:
         if term.kind == "area_integral" and not (term.x_fwd_m > term.x_aft_m and term.beam_m > 0.0):
             raise ValueError(f"wave term {term.name}: the rectangle needs x_fwd_m > x_aft_m and beam_m > 0")
@@ -753,7 +763,7 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
 
     h = 0.5 * dt_s
     n_time = 2 * n_steps + 1
-    time = np.arange(n_time) * h
+    time = np.arange(2 * first_step, 2 * first_step + n_time) * h
     coef = _column_coefficients(components, terms, excitation)
     columns = np.zeros((n_time, coef.shape[0]))
     if components.n_components:
@@ -761,7 +771,7 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
         for c0 in range(0, coef.shape[0], PHASOR_GROUP):
             group = coef[c0 : c0 + PHASOR_GROUP]
             _phasor_sums(omega_e, components.amplitude, components.phase, np.ascontiguousarray(group.real),
-                         np.ascontiguousarray(group.imag), h, columns, c0)
+                         np.ascontiguousarray(group.imag), h, 2 * first_step, columns, c0)
     if ramp_s > 0.0:
         # Only the rows inside the ramp (t < T_ramp, where r < 1) change.
         n_ramp = int(np.searchsorted(time, ramp_s))

@@ -324,3 +324,33 @@ def test_ramp():
     after = table.time > ramp_s
     np.testing.assert_allclose(table.columns[after, COL["zeta_cg"]],
                                waves.elevation(comps, 0.0, table.time[after], 0.0), atol=1e-12)
+
+
+def test_chunked_table_is_the_whole_table_bit_for_bit():
+    """A run makes its table chunk by chunk; the chunks must hold exactly the whole table's numbers."""
+    comps = _sea()
+    exc = _excitation(comps)
+    step = waves.CHUNK_STEP_MULTIPLE
+    n_steps = 7 * step + 13  # a last chunk that is not whole
+    whole = waves.wave_table(comps, 12.0, 0.01, n_steps, TERMS, exc, 9.0)  # the ramp spans chunks
+    rows = []
+    for first in range(0, n_steps, 2 * step):
+        n = min(2 * step, n_steps - first)
+        chunk = waves.wave_table(comps, 12.0, 0.01, n, TERMS, exc, 9.0, first_step=first)
+        assert np.array_equal(chunk.time, whole.time[2 * first : 2 * (first + n) + 1])
+        rows.append(chunk.columns if first + n == n_steps else chunk.columns[:-1])
+    assert np.array_equal(np.concatenate(rows), whole.columns)
+    with pytest.raises(ValueError, match="multiple"):
+        waves.wave_table(comps, 12.0, 0.01, 10, TERMS, exc, 9.0, first_step=step + 1)
+
+
+def test_run_record_does_not_depend_on_the_chunk_length():
+    from ses_sim.config import load_vessel
+    from ses_sim.run import RunOptions, irregular_head_sea, simulate
+
+    vessel = load_vessel("ses35")
+    sea = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=2, duration_s=30.0)
+    one = simulate(vessel, sea, RunOptions(duration_s=30.0, chunk_s=100.0, progress=False)).traces
+    many = simulate(vessel, sea, RunOptions(duration_s=30.0, chunk_s=1.0, progress=False)).traces
+    for name in one.data_vars:
+        assert np.array_equal(one[name].values, many[name].values), name
