@@ -45,6 +45,7 @@ from scipy.interpolate import PchipInterpolator
 from scipy.signal import czt
 
 from .dataset import MATRIX_DIMS, pair_units
+from .encounter import encounter_frequency  # noqa: F401  (part of this module's interface)
 
 #: Default exponent n of the damping tail B(ω_c)(ω_c/ω)^n.
 DEFAULT_TAIL_POWER = 3.0
@@ -57,27 +58,6 @@ OFF_DIAGONAL_FLOOR = 1e-2
 #: the damping of every pair is held there, and the default step follows the
 #: smallest BEM spacing, so near-duplicate frequencies would ask for billions.
 MAX_FINE_POINTS = 1_000_000
-
-
-def encounter_frequency(omega: np.ndarray, speed_m_s: float, g: float = 9.81) -> np.ndarray:
-    """Encounter frequency in head seas, deep water [rad/s].
-
-    Parameters
-    ----------
-    omega : array
-        Wave frequency [rad/s].
-    speed_m_s : float
-        Forward speed [m/s].
-    g : float, optional
-        Gravity [m/s^2].
-
-    Returns
-    -------
-    array
-        ω_e = ω + ω² U / g (k = ω²/g, waves met head on).
-    """
-    omega = np.asarray(omega, dtype=float)
-    return omega + omega**2 * speed_m_s / g
 
 
 def pair_scales(peaks: xr.DataArray) -> xr.DataArray:

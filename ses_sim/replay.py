@@ -281,7 +281,7 @@ class WaterSurface:
         """
         if self.sea is None:
             return logged @ _hat_weights(np.asarray(self.x_logged), x_m).T
-        return _sum_components(self.sea, x_m, t_s, self.speed_m_s, self.ramp_s)
+        return waves.elevation_grid(self.sea, x_m, t_s, self.speed_m_s, self.ramp_s)
 
 
 def _hat_weights(nodes: np.ndarray, x_m: np.ndarray) -> np.ndarray:
@@ -297,37 +297,6 @@ def _hat_weights(nodes: np.ndarray, x_m: np.ndarray) -> np.ndarray:
     weights[np.arange(x.size), j] = 1.0 - u
     weights[np.arange(x.size), j + 1] = u
     return weights
-
-
-def _sum_components(sea: waves.WaveComponents, x_m: np.ndarray, t_s: np.ndarray,
-                    speed_m_s: float, ramp_s: float, block: int = 2048) -> np.ndarray:
-    """ζ(x, t) = r(t) Re Σ_j a_j e^{i(k_j x + ε_j)} e^{iω_ej t}, shape (n_t, n_x) [m].
-
-    The sum over components is a matrix product per block of ``block`` times. On a
-    uniform time grid (the log's) the time phasors of a block are those of the
-    first block times one factor per component, ``e^{iω(t_0 + m h)}``, which costs
-    a complex multiplication instead of a complex exponential each; the factor is
-    exact at every block start, so rounding does not accumulate.
-    """
-    out = np.zeros((t_s.size, x_m.size))
-    if sea.n_components == 0 or t_s.size == 0:
-        return out
-    spatial = (sea.amplitude * np.exp(1j * sea.phase))[:, None] * np.exp(
-        1j * np.outer(sea.wavenumber, x_m))
-    omega_e = waves.encounter_frequency(sea, speed_m_s)
-    steps = np.diff(t_s)
-    # Log times are whole nanoseconds: a uniform grid varies by a few ns at most.
-    uniform = steps.size > 0 and float(np.ptp(steps)) < 1e-8
-    if uniform:
-        offsets = np.exp(1j * np.outer(np.arange(block) * float(np.mean(steps)), omega_e))
-    for i in range(0, t_s.size, block):
-        t = t_s[i : i + block]
-        if uniform:
-            phasors = offsets[: t.size] * np.exp(1j * omega_e * t[0])
-        else:
-            phasors = np.exp(1j * np.outer(t, omega_e))
-        out[i : i + block] = (phasors @ spatial).real
-    return out * waves.ramp(t_s, ramp_s)[0][:, None]
 
 
 def _water(surface: WaterSurface, geometry: SceneGeometry, t_s: np.ndarray, logged: np.ndarray

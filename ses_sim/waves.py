@@ -41,6 +41,8 @@ import numba
 import numpy as np
 from scipy import integrate, optimize
 
+from .hydro.encounter import encounter_frequency as _encounter_frequency
+
 G_STANDARD = 9.81
 """Default gravitational acceleration [m/s²]."""
 
@@ -179,8 +181,8 @@ def _group_velocity(omega: np.ndarray, k: np.ndarray, depth_m: float) -> np.ndar
 
 
 def encounter_frequency(components: WaveComponents, speed_m_s: float) -> np.ndarray:
-    """Encounter frequencies ``ω_e = ω + k U`` [rad/s] in head seas."""
-    return components.omega + components.wavenumber * speed_m_s
+    """Encounter frequencies ``ω_e = ω + k U`` [rad/s] of the components in head seas."""
+    return _encounter_frequency(components.omega, speed_m_s, wavenumber=components.wavenumber)
 
 
 def sea_record(components: WaveComponents, speed_m_s: float) -> dict[str, str]:
@@ -559,37 +561,65 @@ def ramp(t_s: np.ndarray | float, ramp_s: float) -> tuple[np.ndarray, np.ndarray
     return r, rdot
 
 
-def elevation(components: WaveComponents, x_m: np.ndarray | float, t_s: np.ndarray | float,
-              speed_m_s: float, ramp_s: float = 0.0) -> np.ndarray:
-    """Wave elevation ζ(x, t) [m] at body-fixed points, by direct summation.
+def elevation_grid(components: WaveComponents, x_m: np.ndarray, t_s: np.ndarray, speed_m_s: float,
+                   ramp_s: float = 0.0, block: int = 2048) -> np.ndarray:
+    """Wave elevation ζ(x, t) [m] on a grid of body-fixed points and times, shape (n_t, n_x).
+
+    ``ζ = r(t) Re Σ_j a_j e^{i(k_j x + ε_j)} e^{iω_ej t}``: the sum over components is
+    a matrix product per block of ``block`` times. On a uniform time grid (a log's)
+    the time phasors of a block are those of the first block times one factor per
+    component, ``e^{iω(t_0 + m h)}``, a complex multiplication instead of a complex
+    exponential each; the factor is exact at every block start, so rounding does not
+    accumulate. The run's wave table sums the same series by a phasor recurrence
+    (:func:`_phasor_sums`), tested against this.
 
     Parameters
     ----------
-    components : WaveComponents
-        The sea.
-    x_m : array_like
-        Body-frame longitudinal position [m], x forward from the CG.
-    t_s : array_like
-        Time [s]; broadcast against ``x_m``.
-    speed_m_s : float
-        Forward speed U [m/s].
-    ramp_s : float
-        Ramp duration [s]; 0 for none.
+    components : the sea.
+    x_m : (n_x,) body-frame x [m], forward from the CG.
+    t_s : (n_t,) times [s].
+    speed_m_s : forward speed U [m/s].
+    ramp_s : ramp duration [s]; 0 for none.
+    """
+    x_m = np.atleast_1d(np.asarray(x_m, dtype=np.float64))
+    t_s = np.atleast_1d(np.asarray(t_s, dtype=np.float64))
+    out = np.zeros((t_s.size, x_m.size))
+    if components.n_components == 0 or t_s.size == 0:
+        return out
+    spatial = (components.amplitude * np.exp(1j * components.phase))[:, None] * np.exp(
+        1j * np.outer(components.wavenumber, x_m))
+    omega_e = encounter_frequency(components, speed_m_s)
+    steps = np.diff(t_s)
+    # Log times are whole nanoseconds: a uniform grid varies by a few ns at most.
+    uniform = steps.size > 0 and float(np.ptp(steps)) < 1e-8
+    if uniform:
+        offsets = np.exp(1j * np.outer(np.arange(block) * float(np.mean(steps)), omega_e))
+    for i in range(0, t_s.size, block):
+        t = t_s[i : i + block]
+        if uniform:
+            phasors = offsets[: t.size] * np.exp(1j * omega_e * t[0])
+        else:
+            phasors = np.exp(1j * np.outer(t, omega_e))
+        out[i : i + block] = (phasors @ spatial).real
+    return out * ramp(t_s, ramp_s)[0][:, None]
+
+
+def elevation(components: WaveComponents, x_m: np.ndarray | float, t_s: np.ndarray | float,
+              speed_m_s: float, ramp_s: float = 0.0) -> np.ndarray:
+    """Wave elevation ζ(x, t) [m] at body-fixed points and times that broadcast together.
+
+    Evaluated by :func:`elevation_grid` on the distinct x and t values, so meant for
+    a few points over many times (or a grid), not for a long list of unrelated pairs.
 
     Returns
     -------
     np.ndarray
         ζ [m], of the broadcast shape of ``x_m`` and ``t_s``.
     """
-    x, t = np.broadcast_arrays(np.asarray(x_m, dtype=np.float64),
-                               np.asarray(t_s, dtype=np.float64))
-    omega_e = encounter_frequency(components, speed_m_s)
-    out = np.zeros(x.shape)
-    # One component at a time keeps memory at the size of the output.
-    for a, we, k, eps in zip(components.amplitude, omega_e, components.wavenumber,
-                             components.phase):
-        out += a * np.cos(we * t + k * x + eps)
-    return out * ramp(t, ramp_s)[0]
+    x, t = np.broadcast_arrays(np.asarray(x_m, dtype=np.float64), np.asarray(t_s, dtype=np.float64))
+    xs, x_index = np.unique(x.ravel(), return_inverse=True)
+    ts, t_index = np.unique(t.ravel(), return_inverse=True)
+    return elevation_grid(components, xs, ts, speed_m_s, ramp_s)[t_index, x_index].reshape(x.shape)
 
 
 # --------------------------------------------------------------------------
