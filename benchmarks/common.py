@@ -54,6 +54,22 @@ def best_time(fn: Callable[[], Any], repeats: int) -> float:
     return best_of(fn, repeats)[0]
 
 
+def best_times_interleaved(fns: dict[str, Callable[[], Any]], repeats: int) -> dict[str, float]:
+    """Smallest wall time [s] of each of ``fns`` over ``repeats`` rounds that call them in turn.
+
+    For a ratio of two codes on a shared machine: calling them alternately (A B A B ...)
+    exposes both to the same spells of load, which timing all of A and then all of B
+    does not.
+    """
+    best = {k: math.inf for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return best
+
+
 # --------------------------------------------------------------------------- subprocesses
 def child_env(**extra: str) -> dict[str, str]:
     """Environment of a benchmark subprocess: this one, the repository importable, plus ``extra``.
