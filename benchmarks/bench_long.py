@@ -43,7 +43,7 @@ options = RunOptions(duration_s=duration, progress=False, keep_traces=False)
 phases = []
 for seed in (1, 2):
     t1 = time.perf_counter()
-    sea = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=seed, duration_s=duration, dt_s=options.dt_s)
+    sea = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=seed, options=options)
     t_sea = time.perf_counter() - t1
     r = simulate(vessel, sea, options, log_path=f"{out_dir}/case{seed}.mcap")
     assert r.status == "completed", r.message

@@ -92,7 +92,7 @@ def _sea(vessel, duration_s: float):
     """The benchmark's irregular head sea, cut to the step and BEM range as the CLI does."""
     from ses_sim.run import irregular_head_sea
 
-    return irregular_head_sea(vessel, SPECTRUM, HS_M, TP_S, seed=SEED, duration_s=duration_s, dt_s=DT_S)
+    return irregular_head_sea(vessel, SPECTRUM, HS_M, TP_S, seed=SEED, options=_options(duration_s))
 
 
 def _options(duration_s: float, ramp_s: float = 10.0):

@@ -52,7 +52,7 @@ def main() -> None:
     base = load_vessel("ses35")
     seas = {
         "default sea (JONSWAP Hs 0.5 m, Tp 6 s)": (irregular_head_sea(base, "jonswap", 0.5, 6.0, seed=1,
-                                                                      duration_s=300.0, dt_s=0.005), 300.0),
+                                                                      options=RunOptions(duration_s=300.0)), 300.0),
         f"regular 0.1 m, T {RESONANCE_PERIOD_S} s (cushion resonance)": (waves.regular(0.1, RESONANCE_PERIOD_S),
                                                                          120.0),
     }

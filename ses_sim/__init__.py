@@ -4,8 +4,9 @@ The main entry points::
 
     from ses_sim import load_vessel, irregular_head_sea, simulate, RunOptions, read_log
     vessel = load_vessel("ses35")
-    sea = irregular_head_sea(vessel, "jonswap", hs_m=0.5, tp_s=6.0, seed=1, duration_s=300)
-    result = simulate(vessel, sea, RunOptions(duration_s=300), log_path="ses35.mcap")
+    options = RunOptions(duration_s=300)
+    sea = irregular_head_sea(vessel, "jonswap", hs_m=0.5, tp_s=6.0, seed=1, options=options)
+    result = simulate(vessel, sea, options, log_path="ses35.mcap")
     result.traces.p_cushion      # xarray, time in s
 """
 

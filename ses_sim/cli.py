@@ -100,7 +100,7 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _sea(args, vessel):
+def _sea(args, vessel, options):
     from . import waves
     from .run import irregular_head_sea
 
@@ -108,8 +108,7 @@ def _sea(args, vessel):
         return waves.calm()
     if args.sea == "regular":
         return waves.regular(args.height, args.period, g=vessel.environment.g_m_s2)
-    return irregular_head_sea(vessel, args.sea, args.hs, args.tp, gamma=args.gamma, seed=args.seed,
-                              duration_s=args.duration, dt_s=args.dt)
+    return irregular_head_sea(vessel, args.sea, args.hs, args.tp, gamma=args.gamma, seed=args.seed, options=options)
 
 
 def _run_case(args):
@@ -152,7 +151,7 @@ def _run_case(args):
         options.steps()
     except ValueError as err:
         raise ConfigError(f"--log-rate/--dt: {err}") from None
-    return vessel, _sea(args, vessel), options
+    return vessel, _sea(args, vessel, options), options
 
 
 def _cmd_run(args) -> int:
@@ -232,16 +231,16 @@ def _cmd_show(args) -> int:
 
 
 def _cmd_hydro(args) -> int:
-    import importlib.util
-
     from .config import load_vessel
     from .errors import ConfigError
     from .hull import build_hull_hydrodynamics
 
     if args.hydro_command == "build":
-        if importlib.util.find_spec("capytaine") is None:
+        try:
+            import capytaine  # noqa: F401  (the BEM; an optional extra)
+        except ImportError:
             raise ConfigError("hydro build: the BEM needs Capytaine, which is not installed: "
-                              "pip install \"ses-sim[bem]\" (running a vessel with a hydro file does not need it)")
+                              "pip install \"ses-sim[bem]\" (running a vessel with a hydro file does not need it)") from None
         vessel = load_vessel(args.vessel)
         target = args.out if args.out is not None else vessel.hydro_path()
         if target is not None and not Path(target).parent.is_dir():

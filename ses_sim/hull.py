@@ -25,6 +25,7 @@ from .equilibrium import Equilibrium
 from .errors import HydroDataError
 from .hydro.dataset import load_hydro
 from .model import CraftModel
+from .subsystems.radiation import bandwidth as radiation_bandwidth
 from .subsystems.rigid_body import rigid_body_mass_matrix
 from .waves import WaveComponents
 
@@ -259,6 +260,7 @@ def attach_hydrodynamics(
         "radiation.k0": kernel[0].ravel(),
         "radiation.b_inf": b_inf.ravel(),
         "radiation.c_inf": c_inf.ravel(),
+        "radiation.a_bandwidth": float(radiation_bandwidth(state_space)),
     })
     excitation = excitation_at(data, sea.omega) if sea.n_components else None
     return packed, kernel, state_space, excitation

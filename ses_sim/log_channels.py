@@ -220,17 +220,21 @@ class SealGeometry:
 
     @classmethod
     def from_vessel(cls, vessel) -> SealGeometry:
-        """Geometry of a :class:`ses_sim.config.Vessel`."""
-        c, bow, stern = vessel.cushion, vessel.bow_seal, vessel.stern_seal
+        """Geometry of a :class:`ses_sim.config.Vessel`, from the seal subsystems' own geometry."""
+        from .subsystems.bow_fingers import finger_geometry
+        from .subsystems.stern_bag import bag_geometry
+
+        x_finger, z_finger, cot_finger = finger_geometry(vessel)
+        x_bag, z_bag, tan_bag = bag_geometry(vessel)
         return cls(
-            x_finger_edge=c.x_fwd_m,
-            z_finger_edge=bow.edge_height_m,
-            cot_finger=1.0 / math.tan(math.radians(bow.finger_angle_deg)),
-            x_bag_edge=c.x_aft_m,
-            z_bag_edge=stern.edge_height_m,
-            tan_bag_slope=math.tan(math.radians(stern.contact_slope_deg)),
+            x_finger_edge=x_finger,
+            z_finger_edge=z_finger,
+            cot_finger=cot_finger,
+            x_bag_edge=x_bag,
+            z_bag_edge=z_bag,
+            tan_bag_slope=tan_bag,
             x_transom=vessel.hull.x_aft_m,
-            z_wet_deck=c.wet_deck_height_m,
+            z_wet_deck=vessel.cushion.wet_deck_height_m,
         )
 
     def points(self, bow_immersion: np.ndarray, bag_contact: np.ndarray) -> np.ndarray:

@@ -53,6 +53,8 @@ def orifice_flow(c_d: float, area_m2: float, dp_pa: float, rho_upstream: float) 
     ``Δp / (Δp² + δ²)^(1/4)`` equals ``sign(Δp) sqrt|Δp|`` to 1e-8 relative for
     ``|Δp| > 10⁴ δ`` and is smooth through zero.
     """
+    if area_m2 == 0.0:  # a closed gap or a shut valve: nothing to evaluate
+        return 0.0
     d = ORIFICE_DP_REGULARISATION_PA
     return c_d * area_m2 * np.sqrt(2.0 / rho_upstream) * dp_pa / (dp_pa * dp_pa + d * d) ** 0.25
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 import json
+import logging
 import math
 import time as _time
 from dataclasses import asdict, dataclass, field
@@ -27,8 +28,8 @@ from .integrator import STATUS_OK
 from .log_channels import RunLogWriter, SealGeometry
 from .mcap_log import read_metadata
 from .summary import RunningStatistics
-from .waves import (CHUNK_STEP_MULTIPLE, WaveComponents, default_frequency_range, irregular, sea_from_record,
-                    sea_record, wave_table)
+from .waves import (CHUNK_STEP_MULTIPLE, WaveComponents, default_frequency_range, encounter_frequency, irregular,
+                    sea_from_record, sea_record, wave_table)
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,8 @@ class RunOptions:
             raise ValueError(f"log_rate_hz {self.log_rate_hz} is not a whole number of dt_s {self.dt_s} steps")
         return n, log_every
 
+
+LOG = logging.getLogger(__name__)
 
 #: the values of :attr:`RunResult.status`
 COMPLETED, DIVERGED, STOPPED = "completed", "diverged", "stopped"
@@ -178,6 +181,10 @@ def simulate(
     if hydro is None and vessel.hydro.enabled:
         hydro = load_hull_hydrodynamics(vessel, equilibrium)
     check_sea(sea, speed, dt, hydro)
+    made_for = float(sea.parameters.get("duration_s", math.inf))
+    if made_for < options.duration_s:
+        LOG.warning("the sea was made for %g s and repeats within this %g s run: make it with these run options "
+                    "(irregular_head_sea(..., options=...))", made_for, options.duration_s)
     model, kernel_half, radiation_ss, excitation = attach_hydrodynamics(equilibrium.model, hydro, sea, dt,
                                                                         memory=options.radiation_memory)
     layout = model.layout
@@ -344,22 +351,24 @@ def _traces(rows: np.ndarray, dt_log: float, vessel: Vessel, equilibrium: Equili
 
 
 def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, gamma: float = 3.3, seed: int = 0,
-                       duration_s: float = 300.0, dt_s: float = 0.005,
+                       options: RunOptions = RunOptions(),
                        hydro: HullHydrodynamics | None = None) -> WaveComponents:
-    """An irregular head sea at the vessel's speed, cut to what the run can carry.
+    """An irregular head sea at the vessel's speed for the run ``options`` describe.
 
-    The spectrum's own range (:func:`ses_sim.waves.default_frequency_range`) is cut
-    at the lowest of: the frequency whose encounter frequency RK4 resolves at
-    ``dt_s`` (:func:`default_omega_max`) and the highest BEM frequency of the hull
-    data (``hydro``, else read from the vessel's hydro file).
+    The duration and the time step are the run's (one source): the record does not
+    repeat within ``options.duration_s``, and the spectrum's own range
+    (:func:`ses_sim.waves.default_frequency_range`) is cut at the lowest of the
+    frequency whose encounter frequency RK4 resolves at ``options.dt_s``
+    (:func:`default_omega_max`) and the highest BEM frequency of the hull data
+    (``hydro``, else read from the vessel's hydro file).
     """
     g = vessel.environment.g_m_s2
-    caps = [default_frequency_range(spectrum, tp_s, gamma)[1], default_omega_max(dt_s, vessel.speed_m_s, g)]
+    caps = [default_frequency_range(spectrum, tp_s, gamma)[1], default_omega_max(options.dt_s, vessel.speed_m_s, g)]
     if hydro is not None:
         caps.append(float(hydro.data.omega.max()))
     elif vessel.hydro.enabled and vessel.hydro_path() is not None and vessel.hydro_path().is_file():
         caps.append(float(read_hull_data(vessel)[0].omega.max()))
-    return irregular(spectrum, hs_m, tp_s, gamma=gamma, seed=seed, duration_s=duration_s,
+    return irregular(spectrum, hs_m, tp_s, gamma=gamma, seed=seed, duration_s=options.duration_s,
                      omega_max=min(caps), g=g, speed_m_s=vessel.speed_m_s)
 
 
@@ -367,7 +376,7 @@ def check_sea(sea: WaveComponents, speed_m_s: float, dt_s: float, hydro: HullHyd
     """Refuse wave components the time step or the BEM data cannot carry (:class:`ConfigError`)."""
     if sea.n_components == 0:
         return
-    we = float(np.max(sea.omega + sea.wavenumber * speed_m_s))
+    we = float(np.max(encounter_frequency(sea, speed_m_s)))
     if we * dt_s > 0.6:
         raise ConfigError(
             f"sea: components are met at up to {we:.1f} rad/s, too fast for dt = {dt_s} s (omega_e dt > 0.6): "

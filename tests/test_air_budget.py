@@ -29,11 +29,14 @@ def _trapezoid(t, f):
     return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t)))
 
 
+OPTIONS = RunOptions(duration_s=300.0, dt_s=0.005, log_rate_hz=100.0, progress=False)
+
+
 @pytest.fixture(scope="module")
 def budget_run(ses35, tmp_path_factory):
-    sea = irregular_head_sea(ses35, "jonswap", 0.5, 6.0, seed=3, duration_s=300, dt_s=0.005)
+    sea = irregular_head_sea(ses35, "jonswap", 0.5, 6.0, seed=3, options=OPTIONS)
     path = tmp_path_factory.mktemp("budget") / "budget.mcap"
-    simulate(ses35, sea, RunOptions(duration_s=300.0, dt_s=0.005, log_rate_hz=100.0, progress=False), log_path=path)
+    simulate(ses35, sea, OPTIONS, log_path=path)
     return read_log(path)
 
 

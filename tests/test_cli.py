@@ -125,7 +125,7 @@ def test_default_sea_fits_any_speed_and_step(ses35, speed_kn, dt):
     from ses_sim.run import default_omega_max, irregular_head_sea
 
     v = ses35.model_copy(update={"operation": ses35.operation.model_copy(update={"speed_kn": speed_kn})})
-    sea = irregular_head_sea(v, "jonswap", 0.5, 6.0, dt_s=dt)
+    sea = irregular_head_sea(v, "jonswap", 0.5, 6.0, options=RunOptions(dt_s=dt))
     hydro = load_hull_hydrodynamics(v, solve_equilibrium(assemble(v)))
     assert sea.omega.max() <= min(float(hydro.data.omega.max()), default_omega_max(dt, v.speed_m_s)) + 1e-12
     assert sea.omega.max() > 2.5  # still covers the spectrum past 2.4 ω_p

@@ -33,7 +33,7 @@ def _with_ride_control(vessel, enabled: bool, **valve_updates):
 
 
 def _default_sea(vessel, duration_s=300.0):
-    return irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=1, duration_s=duration_s, dt_s=0.005)
+    return irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=1, options=RunOptions(duration_s=duration_s))
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def ride_control_on():
 @pytest.fixture(scope="module")
 def budget_log(ride_control_on, tmp_path_factory):
     v = ride_control_on
-    sea = irregular_head_sea(v, "jonswap", 0.5, 6.0, seed=3, duration_s=300, dt_s=0.005)
+    sea = irregular_head_sea(v, "jonswap", 0.5, 6.0, seed=3, options=RunOptions(duration_s=300.0))
     path = tmp_path_factory.mktemp("rc_budget") / "rc.mcap"
     simulate(v, sea, RunOptions(duration_s=300.0, progress=False), log_path=path)
     return read_log(path)

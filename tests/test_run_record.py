@@ -143,3 +143,14 @@ def test_one_top_level_name_and_no_capytaine_for_a_shipped_run(tmp_path):
     r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "False"
+
+
+def test_hydro_build_without_capytaine_says_how_to_install_it(tmp_path):
+    blocked = ("import sys; sys.modules['capytaine'] = None\n"  # as if it were not installed
+               "from ses_sim.cli import main\n"
+               f"sys.exit(main(['hydro', 'build', 'ses35', '--out', {str(tmp_path / 'x.nc')!r}]))")
+    r = subprocess.run([sys.executable, "-c", blocked], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    (line,) = r.stderr.strip().splitlines()
+    assert 'pip install "ses-sim[bem]"' in line
+    assert not (tmp_path / "x.nc").exists()

@@ -38,7 +38,7 @@ def _forbid(monkeypatch):
 
 def test_second_case_pays_no_fit_and_no_equilibrium(empty_caches, monkeypatch):
     vessel = load_vessel("ses35")
-    sea_a = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=1, duration_s=15.0)
+    sea_a = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=1, options=OPTIONS)
     sea_b = waves.regular(0.3, 4.5)
     reference = simulate(vessel, sea_b, OPTIONS).traces  # set up from scratch (cold caches)
     monkeypatch.setattr(hull, "_FITS", {})

@@ -349,7 +349,7 @@ def test_run_record_does_not_depend_on_the_chunk_length():
     from ses_sim.run import RunOptions, irregular_head_sea, simulate
 
     vessel = load_vessel("ses35")
-    sea = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=2, duration_s=30.0)
+    sea = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=2, options=RunOptions(duration_s=30.0))
     one = simulate(vessel, sea, RunOptions(duration_s=30.0, chunk_s=100.0, progress=False)).traces
     many = simulate(vessel, sea, RunOptions(duration_s=30.0, chunk_s=1.0, progress=False)).traces
     for name in one.data_vars:

@@ -16,13 +16,23 @@ from ..plenum import seal_leakage
 from ..subsystem import Channel, Contribution, Stage, Subsystem, WaveTerm
 
 
+def finger_geometry(vessel) -> tuple[float, float, float]:
+    """(x of the finger tips [m], their height above the design waterline [m], cot of the finger angle).
+
+    The one source of the finger geometry: the time loop and the logged seal outline use it.
+    """
+    return (vessel.cushion.x_fwd_m, vessel.bow_seal.edge_height_m,
+            1.0 / math.tan(math.radians(vessel.bow_seal.finger_angle_deg)))
+
+
 class BowFingers(Subsystem):
     name = "bow_fingers"
 
     def parameters(self):
         s, c = self.vessel.bow_seal, self.vessel.cushion
-        return {"x_edge": c.x_fwd_m, "cot_angle": 1.0 / math.tan(math.radians(s.finger_angle_deg)),
-                "edge_height": s.edge_height_m, "c_d": s.c_d, "sealed": float(s.sealed), "width": c.beam_m}
+        x_edge, edge_height, cot_angle = finger_geometry(self.vessel)
+        return {"x_edge": x_edge, "cot_angle": cot_angle, "edge_height": edge_height, "c_d": s.c_d,
+                "sealed": float(s.sealed), "width": c.beam_m}
 
     def stages(self):
         return (

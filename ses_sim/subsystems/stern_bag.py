@@ -15,15 +15,24 @@ from ..plenum import seal_leakage
 from ..subsystem import Channel, Contribution, Stage, Subsystem, WaveTerm
 
 
+def bag_geometry(vessel) -> tuple[float, float, float]:
+    """(x of the bag's lower edge [m], its height above the design waterline [m], tan of the bottom slope β).
+
+    The one source of the bag geometry: the time loop and the logged seal outline use it.
+    """
+    return vessel.cushion.x_aft_m, vessel.stern_seal.edge_height_m, math.tan(math.radians(vessel.stern_seal.contact_slope_deg))
+
+
 class SternBag(Subsystem):
     name = "stern_bag"
 
     def parameters(self):
         s, c = self.vessel.stern_seal, self.vessel.cushion
+        x_edge, edge_height, tan_slope = bag_geometry(self.vessel)
         return {
-            "x_edge": c.x_aft_m, "width": c.beam_m, "edge_height": s.edge_height_m,
+            "x_edge": x_edge, "width": c.beam_m, "edge_height": edge_height,
             "bag_volume": s.bag_volume_m3, "cushion_volume_taken": s.cushion_volume_taken_m3,
-            "cot_slope": 1.0 / math.tan(math.radians(s.contact_slope_deg)),
+            "cot_slope": 1.0 / tan_slope,
             "max_contact": s.max_contact_length_m, "c_d": s.c_d, "sealed": float(s.sealed),
         }
 

@@ -45,7 +45,7 @@ def case_sea(vessel, kind: str):
         return waves.calm()
     if kind == "regular":
         return waves.regular(0.3, 5.0, g=vessel.environment.g_m_s2)
-    return irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=1, duration_s=DURATION_S, dt_s=DT_S)
+    return irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=1, options=case_options(0.0, 0.0))
 
 
 def case_options(heave: float, pitch: float) -> RunOptions:
