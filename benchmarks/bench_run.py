@@ -385,7 +385,6 @@ def measure_compile() -> dict:
 # --------------------------------------------------------------------------- 2. real-time factor
 def measure_rtf(duration_s: float, radiation: str, repeats: int) -> dict:
     """RTF of whole ``simulate`` runs (best of ``repeats``), or where the run diverged."""
-    from ses_sim.errors import DivergenceError
     from ses_sim.run import RunOptions, simulate
 
     vessel = case_vessel(radiation)
@@ -394,11 +393,8 @@ def measure_rtf(duration_s: float, radiation: str, repeats: int) -> dict:
                       radiation_memory=radiation != "off", progress=False)
     best = None
     for _ in range(repeats):
-        try:
-            r = simulate(vessel, sea, opts, log_path=None)
-        except DivergenceError as err:  # the older API raised
-            return {"duration_s": duration_s, "radiation": radiation, "diverged": str(err)}
-        if getattr(r, "status", "completed") != "completed":  # the newer one returns a status
+        r = simulate(vessel, sea, opts, log_path=None)
+        if r.status != "completed":
             return {"duration_s": duration_s, "radiation": radiation, "diverged": f"{r.status}: {r.message}"}
         if best is None or r.timings["integration"] < best["integration"]:
             best = r.timings

@@ -1,5 +1,6 @@
 """Seal physics: the bow finger seal and the stern bag seal.
 
-Each seal has a Python-level parameter packer and a small numba fast path used by
-the time loop. This package knows nothing of the integrator.
+Each seal is a few small numba kernels, scalar in and tuple out, that the seal
+subsystems of :mod:`ses_sim.subsystems` call; this package knows nothing of the
+integrator or the configuration.
 """

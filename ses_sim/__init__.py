@@ -41,7 +41,6 @@ _source_tree_subpackages()
 # the entry points are imported on first use, so that ``ses-sim vessels`` or a
 # module of the package alone does not pay for numba, xarray and SciPy
 _ENTRY_POINTS = {
-    "waves": ("ses_sim.waves", None),
     "load_vessel": ("ses_sim.config", "load_vessel"),
     "solve_equilibrium": ("ses_sim.equilibrium", "solve_equilibrium"),
     "read_log": ("ses_sim.mcap_log", "read_log"),
@@ -59,7 +58,6 @@ def __getattr__(name: str):
     import importlib
 
     module_name, attribute = _ENTRY_POINTS[name]
-    module = importlib.import_module(module_name)
-    value = module if attribute is None else getattr(module, attribute)
+    value = getattr(importlib.import_module(module_name), attribute)
     globals()[name] = value
     return value

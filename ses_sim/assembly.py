@@ -25,6 +25,7 @@ import logging
 import os
 import re
 import sys
+import tempfile
 import textwrap
 from pathlib import Path
 from types import ModuleType
@@ -183,23 +184,26 @@ class Layout:
                 if o in produced or o in available:
                     raise LayoutError(f"signal {o} is produced twice")
                 produced[o] = kind
+        def needs(kind: str, item) -> list[str]:
+            return self._signal_args(item[1]) if kind == "stage" else [c.signal for c in self.sums[item]]
+
         order = []
         while pending:
             for i, (kind, item) in enumerate(pending):
-                needs = self._signal_args(item[1]) if kind == "stage" else [c.signal for c in self.sums[item]]
-                if all(n in available for n in needs):
+                if all(n in available for n in needs(kind, item)):
                     order.append(pending.pop(i))
                     available.update(item[1].outputs if kind == "stage" else (item,))
                     break
             else:
-                missing = sorted({n for kind, item in pending
-                                  for n in (self._signal_args(item[1]) if kind == "stage"
-                                            else [c.signal for c in self.sums[item]])
-                                  if n not in available})
+                missing = sorted({n for kind, item in pending for n in needs(kind, item) if n not in available})
                 raise LayoutError(f"signals that nothing computes, or a dependency cycle: {missing}")
         for lim in self.limits:
             if lim.signal not in self.channel_index:
                 raise LayoutError(f"limit on {lim.signal}: a limit reads the output row, so the signal must be a channel")
+            if lim.max_abs is None and lim.min_param is None:
+                raise LayoutError(f"limit on {lim.signal}: give max_abs or min_param")
+            if lim.min_param is not None and lim.min_param not in self.parameter_offsets:
+                raise LayoutError(f"limit on {lim.signal}: no parameter {lim.min_param}")
         needed = [st.derivative for st in self.states] + [ch.name for ch in self.channels]
         for n in needed:
             if n not in available:
@@ -213,8 +217,11 @@ class Layout:
 
 # --- code generation -------------------------------------------------------------
 def _arg_code(layout: Layout, sub: Subsystem, arg: str) -> str:
+    if arg.startswith(("p.", "P@")):
+        m = re.fullmatch(r"(?:p\.|P@)(\w+)(?:\[(\d+)\])?", arg)
+        if m is None or f"{sub.name}.{m.group(1)}" not in layout.parameter_offsets:
+            raise LayoutError(f"{sub.name}: argument {arg!r} names no parameter of the subsystem")
     if arg.startswith("p."):
-        m = re.fullmatch(r"p\.(\w+)(?:\[(\d+)\])?", arg)
         off, size = layout.parameter_offsets[f"{sub.name}.{m.group(1)}"]
         k = int(m.group(2) or 0)
         if k >= size:
@@ -328,7 +335,25 @@ def cache_dir() -> Path:
     return Path(base) / "ses-sim"
 
 
-def _source_digest(layout: Layout, text: str) -> str:
+#: each source file's hash as this process first read it: the code it runs is the code
+#: it imported, so a file edited on disk later must not rename what this process compiles
+_FILE_HASHES: dict[Path, bytes] = {}
+
+
+def _file_hash(path: Path) -> bytes:
+    if path not in _FILE_HASHES:
+        _FILE_HASHES[path] = hashlib.sha256(path.read_bytes()).digest()
+    return _FILE_HASHES[path]
+
+
+def source_digest(layout: Layout, text: str | None = None) -> str:
+    """Hash of a layout's generated module and of every source it depends on (as this process loaded them).
+
+    The sources are every module of ``ses_sim`` and ``ses_sim.seals``, and the files of
+    each subsystem class and of every kernel and numba function they call (a subsystem
+    registered from outside the package included), hashed once per process.
+    """
+    text = generate_source(layout) if text is None else text
     h = hashlib.sha256(text.encode())
     h.update(numba.__version__.encode())
     files = set()
@@ -340,7 +365,7 @@ def _source_digest(layout: Layout, text: str) -> str:
             files.update(_kernel_sources(st.kernel))
     for f in sorted(files):
         h.update(str(f.name).encode())
-        h.update(f.read_bytes())
+        h.update(_file_hash(f))
     return h.hexdigest()[:20]
 
 
@@ -349,7 +374,8 @@ def _kernel_sources(kernel, seen: set | None = None) -> set[Path]:
 
     Follows the names the function's code uses that are numba dispatchers in its
     module's globals (a kernel registered from outside the package may call helpers
-    of a third module: their edits must reach the cache key too).
+    of a third module: their edits must reach the cache key too); a global that is a
+    module (``h.f(x)`` after ``import mylib.h as h``) adds that module's file.
     """
     seen = set() if seen is None else seen
     py = getattr(kernel, "py_func", kernel)
@@ -361,26 +387,42 @@ def _kernel_sources(kernel, seen: set | None = None) -> set[Path]:
         target = py.__globals__.get(name)
         if isinstance(target, numba.core.registry.CPUDispatcher):
             files |= _kernel_sources(target, seen)
+        elif isinstance(target, ModuleType) and getattr(target, "__file__", None):
+            files.add(Path(target.__file__))
     return files
 
 
 _COMPILED: dict[str, ModuleType] = {}
 
 
-def compile_layout(layout: Layout) -> ModuleType:
-    """The generated module of ``layout`` (``evaluate``, ``integrate_steps``), compiled on first call."""
-    text = generate_source(layout)
-    key = _source_digest(layout, text)
-    if key in _COMPILED:
-        return _COMPILED[key]
-    folder = cache_dir() / "generated"
+def _write_generated(folder: Path, key: str, text: str) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"rhs_{key}.py"
     if not path.is_file():
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)
+        try:
+            tmp.write_text(text)
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
         logger.debug("generated %s", path)
+    return path
+
+
+def compile_layout(layout: Layout) -> ModuleType:
+    """The generated module of ``layout`` (``evaluate``, ``integrate_steps``), compiled on first call."""
+    text = generate_source(layout)
+    key = source_digest(layout, text)
+    if key in _COMPILED:
+        return _COMPILED[key]
+    try:
+        path = _write_generated(cache_dir() / "generated", key, text)
+    except OSError as err:
+        # an unwritable cache costs a compilation per process, nothing else
+        folder = Path(tempfile.mkdtemp(prefix="ses-sim-"))
+        logger.warning("cache folder %s not writable (%s): compiling into %s, not kept", cache_dir(),
+                       err.strerror, folder)
+        path = _write_generated(folder, key, text)
     name = f"ses_sim_generated_{key}"
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)

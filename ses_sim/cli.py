@@ -157,7 +157,7 @@ def _run_case(args):
 def _cmd_run(args) -> int:
     from .equilibrium import equilibrium_of
     from .errors import ConfigError
-    from .run import COMPLETED, simulate
+    from .run import COMPLETED, STOPPED, simulate
     from .summary import summary_table
 
     vessel, sea, options = _run_case(args)
@@ -180,6 +180,9 @@ def _cmd_run(args) -> int:
     finally:
         if live is not None:
             live.close()
+    if result.status == STOPPED:  # Ctrl-C, as anywhere else in the CLI
+        print(f"ses-sim: interrupted: {result.message}", file=sys.stderr)
+        return 130
     if result.status != COMPLETED:
         print(f"ses-sim: error: {result.message}", file=sys.stderr)
         return 2

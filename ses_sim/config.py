@@ -211,6 +211,7 @@ class Vessel(_Strict):
     ride_control: RideControl = RideControl()
     operation: Operation = Operation()
     source_path: str | None = Field(None, exclude=True)
+    source_text: str | None = Field(None, exclude=True, description="the text it was read from (provenance)")
 
     @model_validator(mode="after")
     def _geometry(self) -> "Vessel":
@@ -256,13 +257,14 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
     return f"{source}: {loc}: {msg}" if loc else f"{source}: {msg}"
 
 
-def vessel_from_dict(data: dict, source: str = "<dict>", source_path: str | None = None) -> Vessel:
+def vessel_from_dict(data: dict, source: str = "<dict>", source_path: str | None = None,
+                     source_text: str | None = None) -> Vessel:
     """Validate a parsed TOML table; raises :class:`ConfigError` with a one-line message."""
     try:
         v = Vessel.model_validate(data)
     except ValidationError as err:
         raise ConfigError(_format_validation_error(err, source)) from None
-    return v.model_copy(update={"source_path": source_path})
+    return v.model_copy(update={"source_path": source_path, "source_text": source_text})
 
 
 def builtin_vessels() -> list[str]:
@@ -293,9 +295,7 @@ def load_vessel(name_or_path: str | Path) -> Vessel:
 
 def vessel_toml_text(vessel: Vessel) -> str:
     """The TOML text the vessel was read from, or "" for a vessel made in Python (provenance)."""
-    if vessel.source_path is not None and Path(vessel.source_path).is_file():
-        return Path(vessel.source_path).read_text(encoding="utf-8")
-    return ""
+    return vessel.source_text or ""
 
 
 def resolved_toml(vessel: Vessel) -> str:
@@ -319,4 +319,4 @@ def vessel_from_toml(text: str, source: str = "<toml>", source_path: str | None 
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ConfigError(f"{source}: not valid TOML: {err}") from None
-    return vessel_from_dict(data, source=source, source_path=source_path)
+    return vessel_from_dict(data, source=source, source_path=source_path, source_text=text)

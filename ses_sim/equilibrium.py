@@ -84,29 +84,35 @@ class Equilibrium:
         """The state vector at rest (a copy)."""
         return self.rest_state.copy()
 
+    def copy(self) -> "Equilibrium":
+        """An equal equilibrium that shares no array or dict with this one."""
+        return Equilibrium(dict(self.unknowns), self.rest_state.copy(), self.outputs.copy(), self.residual.copy(),
+                           self.model.with_params({}))
 
-#: equilibria solved in this process: (resolved vessel TOML, generated source, parameters) -> Equilibrium
+
+#: equilibria solved in this process: (resolved vessel TOML, source digest, parameters) -> Equilibrium
 _SOLVED: dict[tuple[str, str, bytes], Equilibrium] = {}
 
 
 def equilibrium_of(vessel) -> Equilibrium:
     """``solve_equilibrium(assemble(vessel))``, solved once per configuration in this process.
 
-    Keyed by the resolved vessel TOML, the generated right-hand side of its layout
-    (which names every subsystem, registered ones included) and the packed parameters
-    (which a registered subsystem may take from elsewhere than the vessel file), so
-    that the cases of a study that differ only in the sea or the run options share
-    one equilibrium.
+    Keyed by the resolved vessel TOML, the source digest of its layout (the generated
+    right-hand side, which names every subsystem, registered ones included, and the
+    code it runs) and the packed parameters (which a registered subsystem may take
+    from elsewhere than the vessel file), so that the cases of a study that differ
+    only in the sea or the run options share one equilibrium. Each caller gets its
+    own copy: nothing it changes reaches the next.
     """
-    from .assembly import generate_source
+    from .assembly import source_digest
     from .config import resolved_toml
     from .model import assemble
 
     model = assemble(vessel)
-    key = (resolved_toml(vessel), generate_source(model.layout), model.params.tobytes())
+    key = (resolved_toml(vessel), source_digest(model.layout), model.params.tobytes())
     if key not in _SOLVED:
         _SOLVED[key] = solve_equilibrium(model)
-    return _SOLVED[key]
+    return _SOLVED[key].copy()
 
 
 def _trial(model: CraftModel, values: dict[str, float]) -> tuple[CraftModel, EquilibriumTrial, np.ndarray]:

@@ -19,7 +19,3 @@ class HydroDataError(SesSimError):
 
 class EquilibriumError(SesSimError):
     """The static equilibrium could not be found."""
-
-
-class DivergenceError(SesSimError):
-    """The time integration left the physical range (the log up to that point is kept)."""

@@ -60,7 +60,7 @@ class HullHydrodynamics:
 
 #: hydro files read in this process: (path, mtime, size) -> (dataset, sha256)
 _READ: dict[tuple, tuple[xr.Dataset, str]] = {}
-#: fitted state-space systems of this process: (sha256, speed, tolerance) -> system matrix
+#: fitted state-space systems of this process: fit key (:func:`cached_fit`) -> system matrix
 _FITS: dict[tuple, np.ndarray] = {}
 
 
@@ -86,7 +86,8 @@ def read_hull_data(vessel: Vessel) -> tuple[xr.Dataset, str]:
             raise HydroDataError(f"hydro.file: {path} is not a readable hydro file ({str(err).splitlines()[0]}): "
                                  f"rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`") from None
         _READ[key] = (ds, hashlib.sha256(Path(path).read_bytes()).hexdigest())
-    return _READ[key]
+    ds, digest = _READ[key]
+    return ds.copy(deep=True), digest
 
 
 def load_hull_hydrodynamics(vessel: Vessel, equilibrium: Equilibrium) -> HullHydrodynamics:
@@ -192,32 +193,49 @@ def fit_cache_dir() -> Path:
     return cache_dir() / "fits"
 
 
-def cached_fit(hydro: HullHydrodynamics, data: xr.Dataset, speed_m_s: float, tolerance: float) -> np.ndarray:
-    """:func:`radiation_system_matrix`, fitted once per hydro file, speed and tolerance.
+def cached_fit(data: xr.Dataset, tolerance: float) -> np.ndarray:
+    """:func:`radiation_system_matrix`, fitted once per data, tolerance and fitting code.
 
     Kept in this process and on disk (``fits/`` of :func:`ses_sim.assembly.cache_dir`),
-    keyed by the file's SHA-256, the speed and the tolerance, so that the cases of a
-    study that differ in the sea (or in anything else the fit does not see) pay no fit.
+    keyed by a hash of the (speed-corrected) coefficients the fit reads, the
+    tolerance and the sources of the fitting modules, so that the cases of a study
+    that differ in the sea (or in anything else the fit does not see) pay no fit,
+    while changed data or a changed fitter is fitted afresh. Each caller gets a copy.
     """
-    key = (hydro.sha256, float(speed_m_s), float(tolerance))
+    h = hashlib.sha256(repr(float(tolerance)).encode())
+    for name in ("omega", "added_mass", "radiation_damping", "added_mass_inf", "damping_inf", "stiffness_inf"):
+        if name in data.variables:
+            h.update(name.encode())
+            h.update(np.ascontiguousarray(data[name].values).tobytes())
+    h.update(repr(sorted((k, str(v)) for k, v in data.attrs.items())).encode())
+    for module in ("state_space", "forward_speed", "kernels", "dataset"):
+        h.update(_module_source(f".hydro.{module}"))
+    key = h.hexdigest()[:24]
     if key in _FITS:
-        return _FITS[key]
-    name = hashlib.sha256(repr(key).encode()).hexdigest()[:24]
-    path = fit_cache_dir() / f"{name}.npy"
+        return _FITS[key].copy()
+    path = fit_cache_dir() / f"{key}.npy"
     try:
         system = np.load(path)
-    except (OSError, ValueError):
+    except (OSError, ValueError, EOFError):
         system = radiation_system_matrix(data, tolerance)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
             with open(tmp, "wb") as f:
                 np.save(f, system)
             os.replace(tmp, path)
         except OSError as err:  # a read-only cache costs a fit per process, nothing else
             LOG.warning("state-space fit not cached (%s)", err)
+        finally:
+            tmp.unlink(missing_ok=True)
     _FITS[key] = system
-    return system
+    return system.copy()
+
+
+def _module_source(relative: str) -> bytes:
+    import importlib
+
+    return Path(importlib.import_module(relative, __package__).__file__).read_bytes()
 
 
 def attach_hydrodynamics(
@@ -252,7 +270,7 @@ def attach_hydrodynamics(
     if memory and model.vessel.hydro.radiation == "convolution":
         kernel = kernel_at_half_steps(hydro, dt_s, speed)
     elif memory:
-        state_space = cached_fit(hydro, data, speed, model.vessel.hydro.state_space_tolerance)
+        state_space = cached_fit(data, model.vessel.hydro.state_space_tolerance)
     mass = rigid_body_mass_matrix(model.vessel) + _pairs(data["added_mass_inf"])
     packed = model.with_params({
         "rigid_body.minv": np.linalg.inv(mass).ravel(),

@@ -178,6 +178,9 @@ def simulate(
     speed = vessel.speed_m_s
     if equilibrium is None:
         equilibrium = equilibrium_of(vessel)
+    elif resolved_toml(equilibrium.model.vessel) != resolved_toml(vessel):
+        raise ConfigError(f"simulate: the equilibrium given was solved for another configuration than "
+                          f"{vessel.name}'s: pass equilibrium_of(vessel) or none")
     if hydro is None and vessel.hydro.enabled:
         hydro = load_hull_hydrodynamics(vessel, equilibrium)
     check_sea(sea, speed, dt, hydro)
@@ -200,7 +203,8 @@ def simulate(
     # the wave table is made chunk by chunk as the integration goes (memory bounded by
     # the chunk); chunks start on the table's re-evaluation rows and on log samples
     multiple = math.lcm(log_every, CHUNK_STEP_MULTIPLE)
-    chunk_steps = max(1, round(options.chunk_s / dt / multiple)) * multiple
+    chunk_steps = min(max(1, round(min(options.chunk_s, options.duration_s) / dt / multiple)),
+                      -(-n_steps // multiple)) * multiple
     chunk_rows = np.empty((chunk_steps // log_every + 1, layout.n_out))
     kept: list[np.ndarray] = []
     statistics = RunningStatistics(layout.channel_names, after_s=options.ramp_s)
@@ -224,7 +228,7 @@ def simulate(
     try:
         while n_done < n_steps and status == STATUS_OK:
             n_last = min(n_done + chunk_steps, n_steps)
-            t1 = _time.perf_counter()
+            t_start = _time.perf_counter()
             waves = wave_table(sea, speed, dt, n_last - n_done, layout.wave_terms, excitation, options.ramp_s,
                                first_step=n_done).columns
             t_waves = _time.perf_counter()
@@ -232,25 +236,24 @@ def simulate(
                 y, n_done, n_last, dt, waves, kernel_half, velocity, radiation_ss, model.params,
                 log_every, chunk_rows, n_last == n_steps,
             )
-            t2 = _time.perf_counter()
-            timings["waves"] += t_waves - t1
-            t1 = t_waves
-            block = chunk_rows[:logged]
+            t_integrated = _time.perf_counter()
+            block = chunk_rows[:logged].copy()  # the buffer is the next chunk's: hand out a copy
             block_time = np.arange(n_logged, n_logged + logged) * (log_every * dt)
             statistics.update(block_time, block)
             if options.keep_traces:
-                kept.append(block.copy())
+                kept.append(block)
             if writer is not None and logged > 0:
                 writer.write_block(block_time, block)
             if on_block is not None and logged > 0:
                 on_block(block_time, block)
             if writer is not None:
-                writer.write_diagnostics(time_s=(n_done + steps) * dt, wall_s=t2 - t1, steps=steps,
+                writer.write_diagnostics(time_s=(n_done + steps) * dt, wall_s=t_integrated - t_waves, steps=steps,
                                          sim_span_s=steps * dt)
             n_logged += logged
             n_done += steps
-            timings["integration"] += t2 - t1
-            timings["logging"] += _time.perf_counter() - t2
+            timings["waves"] += t_waves - t_start
+            timings["integration"] += t_integrated - t_waves
+            timings["logging"] += _time.perf_counter() - t_integrated
             if bar is not None:
                 bar.update(steps * dt)
     except KeyboardInterrupt:
@@ -320,6 +323,8 @@ def case_from_log(path: str | Path) -> tuple[Vessel, WaveComponents, RunOptions]
                           "by this version of ses-sim") from None
     vessel = vessel_from_toml(vessel_record.get("toml", ""), source=f"{path} (vessel record)",
                               source_path=vessel_record.get("source_path") or None)
+    # provenance: the text the case was first read from, not what that file says today
+    vessel = vessel.model_copy(update={"source_text": vessel_record.get("source_toml") or None})
     sea = sea_from_record(sea_rec)
     if sea is None:
         raise ConfigError(f"--from {path}: the log's sea record holds no wave components")

@@ -14,9 +14,9 @@ Conventions (docs/model.md, Conventions and Waves)
 * Start-up ramp ``r(t) = ½(1 − cos(π t / T_ramp))`` for ``t < T_ramp`` and 1
   afterwards.
 
-The integrator reads the wave terms from a :class:`WaveTable` built once per
-run on the RK4 half-step grid, so its step cost does not depend on the number
-of wave components.
+The integrator reads the wave terms from a :class:`WaveTable` on the RK4
+half-step grid, made chunk by chunk as the run goes, so its step cost does not
+depend on the number of wave components.
 
 The table holds no time derivatives (no ζ̇ at the seals, no d/dt of the
 cushion integral).  Those would only serve the volume form of the plenum
@@ -192,7 +192,7 @@ def sea_record(components: WaveComponents, speed_m_s: float) -> dict[str, str]:
     floats round-trip exactly, so :func:`sea_from_record` rebuilds the same sea.
     """
     def plain(v: Any) -> Any:
-        return v.item() if isinstance(v, np.generic) else v
+        return v.tolist() if isinstance(v, (np.generic, np.ndarray)) else v
 
     return {
         "kind": components.kind,
@@ -627,7 +627,7 @@ def elevation(components: WaveComponents, x_m: np.ndarray | float, t_s: np.ndarr
 # --------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class WaveTable:
-    """Wave terms on the integrator's half-step time grid t_i = i·dt/2, i = 0..2N.
+    """Wave terms on the integrator's half-step time grid t_i = (2 n₀ + i)·dt/2, i = 0..2N (n₀ the first step).
 
     Attributes
     ----------

@@ -122,7 +122,7 @@ def test_sea_too_fast_for_the_time_step_is_refused(ses35):
 def test_default_sea_fits_any_speed_and_step(ses35, speed_kn, dt):
     """The default irregular sea is cut to what the step and the BEM range carry."""
     from ses_sim.hull import load_hull_hydrodynamics
-    from ses_sim.run import default_omega_max, irregular_head_sea
+    from ses_sim.run import RunOptions, default_omega_max, irregular_head_sea
 
     v = ses35.model_copy(update={"operation": ses35.operation.model_copy(update={"speed_kn": speed_kn})})
     sea = irregular_head_sea(v, "jonswap", 0.5, 6.0, options=RunOptions(dt_s=dt))

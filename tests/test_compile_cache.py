@@ -9,14 +9,15 @@ compiles *into* it. If the generated file were named only after its own text, an
 edit to a constant in ``seals/finger.py`` would leave that file (and so numba's
 cache of it) untouched, and the next run would silently execute the OLD seal code;
 the Python-level module would show the new constant while the compiled code used
-the old one. :func:`ses_sim.assembly._source_digest` therefore names the generated
+the old one. :func:`ses_sim.assembly.source_digest` therefore names the generated
 file by a hash of its text and of the sources of every module it may call.
 
-The same holds one level down: a kernel compiled with ``cache=True`` (e.g.
-``feed_holes`` in ``ses_sim/subsystems/bag_plenum.py``) has its own numba cache,
-validated only against its own file, with the functions it calls in other modules
-(``ses_sim.plenum.orifice_flow``) compiled into it; an edit of those must reach the
-next run too.
+The same holds one level down: a kernel (e.g. ``feed_holes`` in
+``ses_sim/subsystems/bag_plenum.py``) calls functions of other modules
+(``ses_sim.plenum.orifice_flow``), compiled into it; an edit of those must reach the
+next run too. (A kernel once had a numba cache of its own, validated only against
+its own file, and this test caught it keeping a stale ``orifice_flow``; kernels are
+now compiled only inside the generated module.)
 
 Each test copies the packages to a temporary folder and runs a child interpreter
 on that copy (with its own generated-code cache and numba's default in-tree cache

@@ -72,3 +72,25 @@ def test_cache_keys_see_what_changes_the_setup(empty_caches):
     # a fit per speed and tolerance (the heavier craft shares the first one), an equilibrium per vessel
     assert len(hull._FITS) == 3 and len(list(empty_caches.glob("*.npy"))) == 3
     assert len(equilibrium._SOLVED) == 4
+
+
+def test_cached_setup_is_not_shared_with_the_caller(empty_caches):
+    """What one case does to its result must not reach the next case through the caches."""
+    vessel = load_vessel("ses35")
+    sea = waves.regular(0.3, 4.5)
+    first = simulate(vessel, sea, OPTIONS)
+    first.equilibrium.model.params[:] = np.nan  # a caller scribbling on its result
+    first.equilibrium.rest_state[:] = np.nan
+    second = simulate(vessel, sea, OPTIONS)
+    assert second.status == "completed"
+    assert np.array_equal(second.traces.heave.values, first.traces.heave.values)
+
+
+def test_equilibrium_of_another_vessel_is_refused():
+    from ses_sim.equilibrium import equilibrium_of
+    from ses_sim.errors import ConfigError
+
+    vessel = load_vessel("ses35")
+    slower = vessel.model_copy(update={"operation": vessel.operation.model_copy(update={"speed_kn": 30.0})})
+    with pytest.raises(ConfigError, match="another configuration"):
+        simulate(vessel, waves.calm(), OPTIONS, equilibrium=equilibrium_of(slower))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from ..plenum import air_density, excess_pressure, orifice_flow
 from ..subsystem import Channel, Contribution, Stage, State, Subsystem, Unknown, kernel
+from .cushion import mass_flow_scale, pressure_guess
 
 
 @kernel
@@ -66,9 +67,7 @@ class BagPlenum(Subsystem):
         return not any(f.feeds == "bag" for f in v.fans) and v.stern_seal.feed_hole_area_m2 == 0.0
 
     def unknowns(self):
-        from .cushion import Cushion
-
-        p = Cushion(self.vessel).pressure_guess()
+        p = pressure_guess(self.vessel)
         return (Unknown("p_bag_eq", p, 1.1 * p),)
 
     def rest_state(self, trial):
@@ -77,12 +76,9 @@ class BagPlenum(Subsystem):
         return {"air_mass_bag": rho * trial.outputs["v_bag"]}
 
     def residuals(self, trial, derivative):
-        from .cushion import Cushion
-
-        cushion = Cushion(self.vessel)
         if self.closed():
-            return ((trial.unknowns["p_bag_eq"] - trial.unknowns["p_cushion_eq"]) / cushion.pressure_guess(),)
-        return (derivative["air_mass_bag"] / cushion.mass_flow_scale(),)
+            return ((trial.unknowns["p_bag_eq"] - trial.unknowns["p_cushion_eq"]) / pressure_guess(self.vessel),)
+        return (derivative["air_mass_bag"] / mass_flow_scale(self.vessel),)
 
 
 def make(vessel) -> list[Subsystem]:

@@ -18,6 +18,19 @@ from ..plenum import air_density, excess_pressure
 from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, Unknown, WaveTerm, kernel
 
 
+def pressure_guess(vessel) -> float:
+    """Start of the equilibrium search for the plenum pressures [Pa]: a cushion fan's design point, else 80 % of the weight."""
+    fan_p = [f.p0_pa for f in vessel.fans if f.feeds == "cushion" and f.p0_pa is not None]
+    if fan_p:
+        return fan_p[0]
+    return 0.8 * vessel.mass.mass_kg * vessel.environment.g_m_s2 / (vessel.cushion.beam_m * vessel.cushion.length_m)
+
+
+def mass_flow_scale(vessel) -> float:
+    """Scale of the plenums' mass-balance residuals [kg/s]: the fans' air at their first table point."""
+    return max(sum(f.table()[0][0] for f in vessel.fans) * vessel.environment.rho_air_kg_m3, 1.0)
+
+
 @kernel
 def outflow_mass(rho_outflow: float, q_outflow: float) -> float:
     """Mass flow [kg/s] of the summed cushion-to-atmosphere volume flow at the outflow density."""
@@ -111,12 +124,6 @@ class Cushion(Subsystem):
                       min_param="cushion.v_min"),)
 
     # --- equilibrium ----------------------------------------------------------------
-    def pressure_guess(self) -> float:
-        v = self.vessel
-        fan_p = [f.p0_pa for f in v.fans if f.feeds == "cushion" and f.p0_pa is not None]
-        if fan_p:
-            return fan_p[0]
-        return 0.8 * v.mass.mass_kg * v.environment.g_m_s2 / (v.cushion.beam_m * v.cushion.length_m)
 
     def closed(self) -> bool:
         """True when no fan draws from the atmosphere (then the seals must be sealed)."""
@@ -130,13 +137,9 @@ class Cushion(Subsystem):
             )
         return not from_atmosphere
 
-    def mass_flow_scale(self) -> float:
-        v = self.vessel
-        return max(sum(f.table()[0][0] for f in v.fans) * v.environment.rho_air_kg_m3, 1.0)
-
     def unknowns(self):
         self.closed()  # refuses a leaking cushion with no fan before any search
-        p = self.pressure_guess()
+        p = pressure_guess(self.vessel)
         return (Unknown("p_cushion_eq", p, p),)
 
     def equilibrium_parameters(self, trial):
@@ -152,7 +155,7 @@ class Cushion(Subsystem):
         # a closed cushion has no flow balance: it holds the air that floats the craft at z3 = 0
         if self.closed():
             return (trial.unknowns["heave_eq"],)
-        return (derivative["air_mass_cushion"] / self.mass_flow_scale(),)
+        return (derivative["air_mass_cushion"] / mass_flow_scale(self.vessel),)
 
     def after_equilibrium(self, trial):
         # the run stops when the cushion volume falls below 2 % of its rest value
