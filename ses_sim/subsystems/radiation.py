@@ -35,16 +35,18 @@ def radiation_force(memory_history, h_mem: float, radiation_ss, y, dy, offset: i
     f3 = -(memory_history[0] + h_mem * (k0 * v3 + k1 * v5) + b0 * v3 + b1 * v5 + c0 * heave + c1 * pitch)
     f5 = -(memory_history[1] + h_mem * (k2 * v3 + k3 * v5) + b2 * v3 + b3 * v5 + c2 * heave + c3 * pitch)
     n_s = radiation_ss.shape[0] - 2
+    # one pass over the states: each state's rate, and its share of the two forces
+    # (summed in the same order as the full products, so bit for bit the same)
+    f_ss3 = radiation_ss[n_s, n_s] * v3 + radiation_ss[n_s, n_s + 1] * v5
+    f_ss5 = radiation_ss[n_s + 1, n_s] * v3 + radiation_ss[n_s + 1, n_s + 1] * v5
     for i in range(n_s):
         acc = radiation_ss[i, n_s] * v3 + radiation_ss[i, n_s + 1] * v5
         for k in range(max(0, i - bw), min(n_s, i + bw + 1)):
             acc += radiation_ss[i, k] * y[offset + k]
         dy[offset + i] = acc
-    f_ss3 = radiation_ss[n_s, n_s] * v3 + radiation_ss[n_s, n_s + 1] * v5
-    f_ss5 = radiation_ss[n_s + 1, n_s] * v3 + radiation_ss[n_s + 1, n_s + 1] * v5
-    for k in range(n_s):
-        f_ss3 += radiation_ss[n_s, k] * y[offset + k]
-        f_ss5 += radiation_ss[n_s + 1, k] * y[offset + k]
+        x = y[offset + i]
+        f_ss3 += radiation_ss[n_s, i] * x
+        f_ss5 += radiation_ss[n_s + 1, i] * x
     return f3 - f_ss3, f5 - f_ss5
 
 
