@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -66,7 +67,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--no-memory", action="store_true", help="switch off the radiation memory")
     r.add_argument("--ride-control", choices=["on", "off"], default=None,
                    help="ride-control vent valves on, or off (held shut); default: as the vessel file says")
-    r.add_argument("--rerun", nargs="?", const="auto", choices=["spawn", "save"], default=None,
+    r.add_argument("--rerun", nargs="?", const="auto", choices=["auto", "spawn", "save"], default=None,
                    help="send the run to a Rerun viewer as it goes (spawn), or save a .rrd beside the MCAP "
                    "(save); without a value: spawn where there is a display, else save")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -96,7 +97,7 @@ def _parser() -> argparse.ArgumentParser:
     i.add_argument("--kernel-duration", type=float, default=20.0, help="kernel window [s]")
     i.add_argument("--tolerance", type=float, default=0.01,
                    help="state-space fit tolerance, a fraction of each DOF pair's peak")
-    i.add_argument("--png", type=Path, default=None, help="figure to write (default: FILE.png)")
+    i.add_argument("--png", type=Path, default=None, help="figure to write (default: the file's name with .png, in the working folder)")
     return p
 
 
@@ -111,11 +112,57 @@ def _sea(args, vessel, options):
     return irregular_head_sea(vessel, args.sea, args.hs, args.tp, gamma=args.gamma, seed=args.seed, options=options)
 
 
+#: the range of every number ``ses-sim run`` takes (closed; out of it, or not finite, is refused)
+RUN_OPTION_RANGES = {
+    "--duration": (1e-3, 1e6), "--dt": (1e-5, 0.1), "--log-rate": (1e-3, 1e4), "--ramp": (0.0, 1e4),
+    "--height": (1e-4, 30.0), "--period": (0.5, 60.0), "--hs": (1e-4, 20.0), "--tp": (1.0, 60.0),
+    "--gamma": (1.0, 20.0), "--seed": (0, 2**32 - 1), "--speed-kn": (0.0, 100.0),
+    "--initial-heave": (-5.0, 5.0), "--initial-pitch": (-20.0, 20.0),
+}
+#: the most steps a run may take: the velocity history alone is 16 bytes a step
+MAX_STEPS = 5e7
+
+
+#: the first bytes of each kind of file a command writes
+FILE_MAGIC = {"run log (MCAP)": (b"\x89MCAP0\r\n",), "Rerun recording (.rrd)": (b"RRF2",),
+              "PNG figure": (b"\x89PNG",), "hydro file (NetCDF)": (b"\x89HDF", b"CDF")}
+
+
+def check_output(option: str, path: Path, kind: str, inputs=()) -> None:
+    """Refuse, before any work, an output that would destroy something or cannot be written.
+
+    An input of the same command, a folder, a file of another kind (an ``.rrd`` over a
+    log, a log over a TOML), a missing or read-only folder.
+    """
+    from .errors import ConfigError
+
+    if str(path) in ("", "."):
+        raise ConfigError(f"{option}: give a file name")
+    if path.is_dir():
+        raise ConfigError(f"{option}: {path} is a folder: give a file name")
+    for source in inputs:
+        if source is not None and Path(source).exists() and path.resolve() == Path(source).resolve():
+            raise ConfigError(f"{option}: {path} is an input of this command: give another file")
+    folder = path.parent
+    if not folder.is_dir():
+        raise ConfigError(f"{option}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise ConfigError(f"{option}: folder {folder} is not writable: give another place")
+    if path.exists():
+        if not path.is_file():
+            raise ConfigError(f"{option}: {path} is not a regular file: give a file name")
+        with open(path, "rb") as f:
+            head = f.read(8)
+        if head and not head.startswith(FILE_MAGIC[kind]):
+            raise ConfigError(f"{option}: {path} exists and is not a {kind}: it would be replaced; "
+                              "give another file or remove it")
+
+
 def _run_case(args):
     """The vessel, sea and options of ``ses-sim run`` from its arguments (or from ``--from``)."""
     from dataclasses import replace
 
-    from .config import load_vessel
+    from .config import load_vessel, with_value
     from .errors import ConfigError
     from .run import RunOptions, case_from_log
 
@@ -125,25 +172,20 @@ def _run_case(args):
         vessel, sea, options = case_from_log(args.from_log)
         return vessel, sea, replace(options, progress=not args.quiet, keep_traces=False)
     vessel = load_vessel(args.vessel)
+    for option, (lo, hi) in RUN_OPTION_RANGES.items():
+        value = getattr(args, option.removeprefix("--").replace("-", "_"))
+        if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+            raise ConfigError(f"{option}: {value!r} is outside its range [{lo:g}, {hi:g}]: give a value in it")
     if args.speed_kn is not None:
-        if args.speed_kn < 0:
-            raise ConfigError("--speed-kn: must be >= 0 (head seas only; give a positive speed)")
-        vessel = vessel.model_copy(update={"operation": vessel.operation.model_copy(update={"speed_kn": args.speed_kn})})
+        vessel = with_value(vessel, "operation.speed_kn", float(args.speed_kn), "--speed-kn")
     if args.ride_control is not None:
         if args.ride_control == "on" and not vessel.ride_control.valves:
             raise ConfigError(f"--ride-control on: {vessel.name} has no vent valves: add [[ride_control.valves]] "
                               "to the vessel file")
-        vessel = vessel.model_copy(update={"ride_control": vessel.ride_control.model_copy(
-            update={"enabled": args.ride_control == "on"})})
-    for name in ("duration", "dt", "log_rate"):
-        if not getattr(args, name) > 0:
-            raise ConfigError(f"--{name.replace('_', '-')}: must be positive")
-    if args.ramp < 0:
-        raise ConfigError("--ramp: must be >= 0 (0: no ramp)")
-    if args.sea == "regular" and not (args.height > 0 and args.period > 0):
-        raise ConfigError("--height and --period: must be positive for a regular sea")
-    if args.sea in ("jonswap", "pm") and not (args.hs > 0 and args.tp > 0):
-        raise ConfigError("--hs and --tp: must be positive for an irregular sea")
+        vessel = with_value(vessel, "ride_control.enabled", args.ride_control == "on", "--ride-control")
+    if args.duration / args.dt > MAX_STEPS:
+        raise ConfigError(f"--duration/--dt: {args.duration / args.dt:.3g} steps is more than {MAX_STEPS:.0e}: "
+                          "shorten the run or lengthen the step")
     options = RunOptions(duration_s=args.duration, dt_s=args.dt, log_rate_hz=args.log_rate, ramp_s=args.ramp,
                          initial_heave_m=args.initial_heave, initial_pitch_rad=math.radians(args.initial_pitch),
                          radiation_memory=not args.no_memory, progress=not args.quiet, keep_traces=False)
@@ -162,16 +204,15 @@ def _cmd_run(args) -> int:
 
     vessel, sea, options = _run_case(args)
     out = args.out if args.out is not None else Path(f"{vessel.name}.mcap")
-    if not out.parent.is_dir():
-        raise ConfigError(f"--out: folder {out.parent} does not exist")
-    if args.from_log is not None and out.resolve() == args.from_log.resolve():
-        raise ConfigError(f"--out: {out} is the log given to --from: give another --out")
+    check_output("--out", out, "run log (MCAP)", inputs=(vessel.source_path, vessel.hydro_path(), args.from_log))
     equilibrium = equilibrium_of(vessel)
     live = None
     if args.rerun is not None:
         from .replay import LiveRerun, default_mode
 
         mode = default_mode() if args.rerun == "auto" else args.rerun
+        if mode == "save":
+            check_output("--rerun save", out.with_suffix(".rrd"), "Rerun recording (.rrd)", inputs=(out,))
         live = LiveRerun(vessel, equilibrium, sea, options.ramp_s,
                          save_path=out.with_suffix(".rrd") if mode == "save" else None)
     try:
@@ -200,6 +241,7 @@ def _cmd_replay(args) -> int:
     if not args.log.is_file():
         raise ConfigError(f"{args.log}: no such log file")
     if args.save is not None:
+        check_output("--save", args.save, "Rerun recording (.rrd)", inputs=(args.log,))
         mode = "save"
     elif args.serve:
         mode = "serve"
@@ -246,8 +288,8 @@ def _cmd_hydro(args) -> int:
                               "pip install \"ses-sim[bem]\" (running a vessel with a hydro file does not need it)") from None
         vessel = load_vessel(args.vessel)
         target = args.out if args.out is not None else vessel.hydro_path()
-        if target is not None and not Path(target).parent.is_dir():
-            raise ConfigError(f"--out: folder {Path(target).parent} does not exist (checked before the BEM)")
+        if target is not None:  # checked before the minutes of BEM
+            check_output("--out", Path(target), "hydro file (NetCDF)", inputs=(vessel.source_path,))
         out = build_hull_hydrodynamics(vessel, args.out)
         print(f"hydro data written: {out}")
         return 0
@@ -260,9 +302,9 @@ def _cmd_hydro(args) -> int:
                 raise ConfigError(f"--{name.replace('_', '-')}: must be positive")
         if args.speed_kn < 0:
             raise ConfigError("--speed-kn: must be >= 0 (head seas; give a positive speed)")
-        png = args.png if args.png is not None else args.file.with_suffix(".png")
-        if not png.parent.is_dir():
-            raise ConfigError(f"--png: folder {png.parent} does not exist")
+        # by default in the working folder: the input may be inside the installed package
+        png = args.png if args.png is not None else Path(args.file.stem + ".png")
+        check_output("--png", png, "PNG figure", inputs=(args.file,))
         try:
             print(inspect_hydro(args.file, png, speed_m_s=args.speed_kn * 1852.0 / 3600.0,
                                 kernel_duration_s=args.kernel_duration, tolerance=args.tolerance))
@@ -292,11 +334,13 @@ def main(argv: list[str] | None = None) -> int:
                 "replay": _cmd_replay}
     try:
         return commands[args.command](args)
-    except SesSimError as err:
+    except (SesSimError, OSError) as err:
         if args.debug:
             import traceback
 
             traceback.print_exc()
+        if isinstance(err, OSError):  # a full disk, a folder gone, permissions: one line too
+            err = f"{err.filename or 'a file'}: {err.strerror or err}"
         print(f"ses-sim: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

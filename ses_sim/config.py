@@ -16,6 +16,7 @@ the steady flows.
 
 from __future__ import annotations
 
+import difflib
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -27,39 +28,45 @@ from .errors import ConfigError
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 NonNegativeFloat = Annotated[float, Field(ge=0)]
+# The stated physical range of a vessel: beyond it a number is a typo or a unit slip
+# (mm for m), and the models are not meant for it.
+Length = Annotated[float, Field(gt=0, le=500.0)]  #: a dimension [m]
+Station = Annotated[float, Field(ge=-500.0, le=500.0)]  #: an x from the CG [m]
+Height = Annotated[float, Field(ge=-50.0, le=50.0)]  #: a height above the design waterline [m]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: a string is not a number; every float finite
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class Environment(_Strict):
     """Water and air properties. Model-scale studies must scale ``p_ambient_pa`` too."""
 
-    rho_water_kg_m3: PositiveFloat = 1025.0
-    g_m_s2: PositiveFloat = 9.81
-    p_ambient_pa: PositiveFloat = 101325.0
-    rho_air_kg_m3: PositiveFloat = 1.225
+    rho_water_kg_m3: Annotated[float, Field(ge=500.0, le=2000.0)] = 1025.0
+    g_m_s2: Annotated[float, Field(ge=0.1, le=100.0)] = 9.81
+    p_ambient_pa: Annotated[float, Field(ge=100.0, le=1e7)] = 101325.0
+    rho_air_kg_m3: Annotated[float, Field(ge=1e-3, le=100.0)] = 1.225
     kappa: Annotated[float, Field(gt=1.0, le=1.67)] = 1.4
 
 
 class Mass(_Strict):
     """Rigid-body mass of the whole craft (not the hulls' displacement)."""
 
-    mass_kg: PositiveFloat
-    kyy_m: PositiveFloat = Field(description="pitch radius of gyration about the CG")
-    zg_m: float = Field(description="CG height above the design waterline")
+    mass_kg: Annotated[float, Field(gt=0, le=1e8)]
+    kyy_m: Length = Field(description="pitch radius of gyration about the CG")
+    zg_m: Height = Field(description="CG height above the design waterline")
 
 
 class Hull(_Strict):
     """Two identical box side hulls, symmetric about the centreplane."""
 
     shape: Literal["box"] = "box"
-    length_m: PositiveFloat
-    beam_m: PositiveFloat = Field(description="beam of one side hull")
-    draft_m: PositiveFloat = Field(description="keel depth below the design waterline")
-    x_aft_m: float = Field(description="x of the transom (aft end of the hulls)")
-    spacing_m: PositiveFloat = Field(description="centreline-to-centreline distance of the hulls")
+    length_m: Length
+    beam_m: Annotated[float, Field(gt=0, le=50.0)] = Field(description="beam of one side hull")
+    draft_m: Annotated[float, Field(gt=0, le=30.0)] = Field(description="keel depth below the design waterline")
+    x_aft_m: Station = Field(description="x of the transom (aft end of the hulls)")
+    spacing_m: Annotated[float, Field(gt=0, le=200.0)] = Field(description="centreline-to-centreline distance of the hulls")
 
     @property
     def x_fwd_m(self) -> float:
@@ -79,19 +86,19 @@ class Hydro(_Strict):
         "state-space", description="radiation memory: a fitted state-space model (fast) or direct convolution")
     state_space_tolerance: Annotated[float, Field(gt=0, lt=0.5)] = Field(
         0.01, description="largest error of the fitted A(ω), B(ω), as a fraction of each pair's peak")
-    kernel_duration_s: PositiveFloat = 20.0
-    panel_size_m: PositiveFloat = 0.25
-    omega_min_rad_s: PositiveFloat = 0.1
-    d_omega_rad_s: PositiveFloat = 0.1
+    kernel_duration_s: Annotated[float, Field(gt=0, le=600.0)] = 20.0
+    panel_size_m: Annotated[float, Field(gt=0, le=10.0)] = 0.25
+    omega_min_rad_s: Annotated[float, Field(gt=0, le=100.0)] = 0.1
+    d_omega_rad_s: Annotated[float, Field(gt=0, le=10.0)] = 0.1
 
 
 class Cushion(_Strict):
     """Cushion plan: its water footprint runs from the bag's lower edge to the bow fingers' edge."""
 
-    x_aft_m: float = Field(description="aft end of the cushion footprint (the stern bag's lower edge)")
-    x_fwd_m: float = Field(description="forward end at rest (the bow fingers' lower edge)")
-    beam_m: PositiveFloat
-    wet_deck_height_m: float = Field(description="wet-deck height above the design waterline")
+    x_aft_m: Station = Field(description="aft end of the cushion footprint (the stern bag's lower edge)")
+    x_fwd_m: Station = Field(description="forward end at rest (the bow fingers' lower edge)")
+    beam_m: Annotated[float, Field(gt=0, le=200.0)]
+    wet_deck_height_m: Height = Field(description="wet-deck height above the design waterline")
 
     @property
     def length_m(self) -> float:
@@ -102,7 +109,7 @@ class BowSeal(_Strict):
     """Finger seal: fingers along a line rising forward at ``finger_angle_deg`` to a hull-fixed edge."""
 
     model: Literal["finger"] = "finger"
-    edge_height_m: float = Field(description="height of the finger tips above the design waterline")
+    edge_height_m: Height = Field(description="height of the finger tips above the design waterline")
     finger_angle_deg: Annotated[float, Field(gt=5, lt=90)] = 45.0
     c_d: Annotated[float, Field(gt=0, le=1.0)] = 0.61
     sealed: bool = Field(False, description="pass no air whatever the gap (closed test cushions)")
@@ -112,14 +119,14 @@ class SternSeal(_Strict):
     """Simple bag seal: hull-fixed lower edge, rigid volume, contact force on immersion."""
 
     model: Literal["simple"] = "simple"
-    edge_height_m: float = Field(description="height of the bag's lowest point above the design waterline")
+    edge_height_m: Height = Field(description="height of the bag's lowest point above the design waterline")
     c_d: Annotated[float, Field(gt=0, le=1.0)] = 1.0
     sealed: bool = False
-    bag_volume_m3: PositiveFloat
-    cushion_volume_taken_m3: NonNegativeFloat
+    bag_volume_m3: Annotated[float, Field(gt=0, le=1e5)]
+    cushion_volume_taken_m3: Annotated[float, Field(ge=0, le=1e5)]
     contact_slope_deg: Annotated[float, Field(gt=1, lt=90)] = 20.0
-    max_contact_length_m: PositiveFloat = 2.0
-    feed_hole_area_m2: NonNegativeFloat = Field(description="total area of the bag-to-cushion feed holes")
+    max_contact_length_m: Annotated[float, Field(gt=0, le=100.0)] = 2.0
+    feed_hole_area_m2: Annotated[float, Field(ge=0, le=1e3)] = Field(description="total area of the bag-to-cushion feed holes")
     feed_hole_c_d: Annotated[float, Field(gt=0, le=1.0)] = 0.61
 
 
@@ -129,12 +136,12 @@ class Fan(_Strict):
     name: str
     feeds: Literal["cushion", "bag"]
     draws_from: Literal["atmosphere", "cushion"] = "atmosphere"
-    q0_m3_s: PositiveFloat | None = Field(None, description="linear form: flow at p0_pa")
-    p0_pa: PositiveFloat | None = None
-    dq_dp_m3_s_pa: Annotated[float, Field(lt=0)] | None = None
-    q_m3_s: list[float] | None = Field(None, description="table form: flows (ascending)")
-    p_pa: list[float] | None = Field(None, description="table form: pressure rise (descending)")
-    rpm_ratio: PositiveFloat = Field(1.0, description="speed relative to the rated speed (fan laws)")
+    q0_m3_s: Annotated[float, Field(gt=0, le=1e5)] | None = Field(None, description="linear form: flow at p0_pa")
+    p0_pa: Annotated[float, Field(gt=0, le=1e6)] | None = None
+    dq_dp_m3_s_pa: Annotated[float, Field(lt=0, ge=-1e3)] | None = None
+    q_m3_s: list[Annotated[float, Field(ge=-1e5, le=1e5)]] | None = Field(None, description="table form: flows (ascending)")
+    p_pa: list[Annotated[float, Field(ge=-1e6, le=1e6)]] | None = Field(None, description="table form: pressure rise (descending)")
+    rpm_ratio: Annotated[float, Field(gt=0, le=10.0)] = Field(1.0, description="speed relative to the rated speed (fan laws)")
 
     @model_validator(mode="after")
     def _one_form(self) -> "Fan":
@@ -163,8 +170,8 @@ class VentValve(_Strict):
     """A ride-control vent valve on the cushion (:mod:`ses_sim.subsystems.vent_valves`)."""
 
     name: str = "vent valve"
-    x_m: float = Field(description="station of the valve, x forward from the CG")
-    max_area_m2: PositiveFloat = Field(description="fully open effective area")
+    x_m: Station = Field(description="station of the valve, x forward from the CG")
+    max_area_m2: Annotated[float, Field(gt=0, le=100.0)] = Field(description="fully open effective area")
     bias_area_m2: NonNegativeFloat = Field(description="opening at rest with ride control on")
     c_d: Annotated[float, Field(gt=0, le=1.0)] = 0.61
     pressure_gain_m2_pa: NonNegativeFloat = Field(0.0, description="opening per Pa of cushion pressure fluctuation")
@@ -191,7 +198,7 @@ class RideControl(_Strict):
 
 
 class Operation(_Strict):
-    speed_kn: NonNegativeFloat = 0.0
+    speed_kn: Annotated[float, Field(ge=0, le=100.0)] = 0.0
 
 
 class Vessel(_Strict):
@@ -247,13 +254,22 @@ class Vessel(_Strict):
 
 
 def _format_validation_error(err: ValidationError, source: str) -> str:
-    first = err.errors()[0]
+    errors = err.errors()
+    first = errors[0]
     loc = ".".join(str(x) for x in first["loc"])
     msg = first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
         msg = "unknown key (check the spelling; the allowed keys are in the README)"
     elif first["type"] == "missing":
         msg = "required key is missing"
+        # a misspelt key shows up as an unknown key beside the missing one
+        parent = first["loc"][:-1]
+        unknown = [str(e["loc"][-1]) for e in errors if e["type"] == "extra_forbidden" and e["loc"][:-1] == parent]
+        close = difflib.get_close_matches(str(first["loc"][-1]), unknown, n=1)
+        if close:
+            msg += f" (is {close[0]!r} a misspelling of it?)"
+    elif not isinstance(first.get("input"), (dict, list)):
+        msg += f" (got {first['input']!r})"
     return f"{source}: {loc}: {msg}" if loc else f"{source}: {msg}"
 
 
@@ -265,6 +281,25 @@ def vessel_from_dict(data: dict, source: str = "<dict>", source_path: str | None
     except ValidationError as err:
         raise ConfigError(_format_validation_error(err, source)) from None
     return v.model_copy(update={"source_path": source_path, "source_text": source_text})
+
+
+def with_value(vessel: Vessel, dotted: str, value, source: str) -> Vessel:
+    """The vessel with the value at a dotted config path replaced (``"operation.speed_kn"``,
+    ``"fans.0.rpm_ratio"``), validated like the file: a bad value gives :class:`ConfigError`
+    naming ``source`` (the option or study entry it came from)."""
+    data = vessel.model_dump(exclude_none=True)
+    node = data
+    keys = dotted.split(".")
+    try:
+        for key in keys[:-1]:
+            node = node[int(key)] if isinstance(node, list) else node[key]
+        if isinstance(node, list):
+            node[int(keys[-1])] = value
+        else:
+            node[keys[-1]] = value
+    except (KeyError, IndexError, ValueError, TypeError):
+        raise ConfigError(f"{source}: {dotted} is not a value of the vessel config") from None
+    return vessel_from_dict(data, source=source, source_path=vessel.source_path, source_text=vessel.source_text)
 
 
 def builtin_vessels() -> list[str]:

@@ -410,7 +410,15 @@ class LogWriter:
 
         self._chunk_size = chunk_size
         self._compressor = zstandard.ZstdCompressor(level=compression_level)
-        self._file = open(path, "wb")
+        # A file already at the path (an older log) is replaced only when the new one is
+        # complete: until close() the log is written beside it. A new path is written
+        # directly, so that a run killed half-way leaves a readable log there.
+        self._path = os.fspath(path)
+        self._writing = self._path
+        if os.path.exists(self._path):
+            head, tail = os.path.split(self._path)
+            self._writing = os.path.join(head, f".{tail}.{os.getpid()}.partial")
+        self._file = open(self._writing, "wb")
         self._closed = False
         # Per group: channel id, record dtype, samples written so far.
         self._ids: dict[str, int] = {}
@@ -677,6 +685,8 @@ class LogWriter:
             self._write_summary()
         finally:
             self._file.close()
+        if self._writing != self._path:
+            os.replace(self._writing, self._path)
 
     def _write_summary(self) -> None:
         summary_start = self._file.tell()

@@ -377,10 +377,20 @@ def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, 
                      omega_max=min(caps), g=g, speed_m_s=vessel.speed_m_s)
 
 
+#: regular waves steeper than this (H/λ) break: the linear wave the model carries does not exist
+BREAKING_STEEPNESS = 1.0 / 7.0
+
+
 def check_sea(sea: WaveComponents, speed_m_s: float, dt_s: float, hydro: HullHydrodynamics | None) -> None:
     """Refuse wave components the time step or the BEM data cannot carry (:class:`ConfigError`)."""
     if sea.n_components == 0:
         return
+    steepness = 2.0 * sea.amplitude * sea.wavenumber / (2.0 * math.pi)  # H/λ of each component
+    if sea.kind == "regular" and float(steepness[0]) > BREAKING_STEEPNESS:
+        raise ConfigError(
+            f"sea: a regular wave {2 * sea.amplitude[0]:g} m high and {2 * math.pi / sea.wavenumber[0]:.3g} m long "
+            f"has H/λ = {float(steepness[0]):.3g}, steeper than the breaking limit 1/7: lower --height or "
+            "lengthen --period")
     we = float(np.max(encounter_frequency(sea, speed_m_s)))
     if we * dt_s > 0.6:
         raise ConfigError(

@@ -1,0 +1,185 @@
+"""Bad input gets one line naming the field, the value and the fix, exit status 2, and no traceback.
+
+Table-driven over the classes of issue 9: the vessel config (non-finite, huge,
+coerced, misspelt, out-of-range values), the ``run`` options, hydro files, logs and
+output paths. Each case runs the CLI's ``main`` in this process (a traceback would
+raise here) and checks its stderr; the destroying commands are checked to leave their
+input byte-identical.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import shutil
+from importlib import resources
+from pathlib import Path
+
+import pytest
+
+from ses_sim.cli import main
+
+SES35 = Path(str(resources.files("ses_sim.vessels") / "ses35.toml"))
+HYDRO = SES35.with_name("ses35.hydro.nc")
+
+
+@pytest.fixture
+def work(tmp_path, monkeypatch):
+    """A folder with a copy of ses35 (TOML and hydro file), the working directory of the case."""
+    shutil.copy(SES35, tmp_path / "v.toml")
+    shutil.copy(HYDRO, tmp_path / HYDRO.name)
+    (tmp_path / "junk.bin").write_bytes(b"\x00\x01 not what it says \xff" * 50)
+    (tmp_path / "notes.txt").write_text("my notes\n")
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def _vessel_with(work: Path, old: str, new: str) -> str:
+    text = (work / "v.toml").read_text()
+    assert old in text, old
+    (work / "bad.toml").write_text(text.replace(old, new, 1))
+    return "bad.toml"
+
+
+def _ok_log(work: Path) -> str:
+    assert main(["run", "v.toml", "--duration", "1", "--quiet", "--out", "ok.mcap"]) == 0
+    return "ok.mcap"
+
+
+CONFIG = {  # name: (text in ses35.toml, replacement, words the message must hold)
+    "mass nan": ("mass_kg = 140000.0", "mass_kg = nan", ["mass.mass_kg", "finite", "nan"]),
+    "mass inf": ("mass_kg = 140000.0", "mass_kg = inf", ["mass.mass_kg", "finite"]),
+    "mass string": ("mass_kg = 140000.0", 'mass_kg = "140000"', ["mass.mass_kg", "'140000'"]),
+    "mass huge": ("mass_kg = 140000.0", "mass_kg = 1e300", ["mass.mass_kg", "1e+300"]),
+    "mass negative": ("mass_kg = 140000.0", "mass_kg = -5.0", ["mass.mass_kg", "-5.0"]),
+    "zg nan": ("zg_m = 1.8", "zg_m = nan", ["mass.zg_m", "finite"]),
+    "zg huge": ("zg_m = 1.8", "zg_m = 1e300", ["mass.zg_m", "1e+300"]),
+    "kyy huge": ("kyy_m = 8.75", "kyy_m = 3e237", ["mass.kyy_m"]),
+    "edge nan": ("edge_height_m = 0.14\nfinger", "edge_height_m = nan\nfinger", ["bow_seal.edge_height_m", "finite"]),
+    "rho water inf": ("rho_water_kg_m3 = 1025.0", "rho_water_kg_m3 = inf", ["environment.rho_water_kg_m3"]),
+    "feed area inf": ("feed_hole_area_m2 = 0.49", "feed_hole_area_m2 = inf", ["stern_seal.feed_hole_area_m2"]),
+    "rpm inf": ("dq_dp_m3_s_pa = -0.0143", "dq_dp_m3_s_pa = -0.0143\nrpm_ratio = inf", ["fans.0.rpm_ratio"]),
+    "fan table nan": ("q0_m3_s = 150.0\np0_pa = 4903.0\ndq_dp_m3_s_pa = -0.0143",
+                      "q_m3_s = [100.0, nan]\np_pa = [5000.0, 0.0]", ["fans.0.q_m3_s", "finite"]),
+    "spacing huge": ("spacing_m = 8.56", "spacing_m = 2.8e16", ["hull.spacing_m", "2.8e+16"]),
+    "speed huge": ("speed_kn = 50.0", "speed_kn = 500.0", ["operation.speed_kn", "500.0"]),
+    "misspelt key": ("mass_kg = 140000.0", "mas_kg = 140000.0", ["mass.mass_kg", "missing", "'mas_kg'"]),
+    "unknown key": ("kyy_m = 8.75", "kyy_m = 8.75\nkxx_m = 3.0", ["mass.kxx_m", "unknown key"]),
+    "wrong kind": ('model = "finger"', 'model = "curtain"', ["bow_seal.model", "'curtain'"]),
+    "valve off the cushion": ("x_m = 9.0", "x_m = 30.0", ["ride_control.valves.0", "x_m"]),
+    "valve bias past max": ("bias_area_m2 = 0.08", "bias_area_m2 = 0.8", ["bias_area_m2", "max_area_m2"]),
+    "not toml": ("[mass]", "[mass", ["not valid TOML"]),
+    "hydro file missing": ('file = "ses35.hydro.nc"', 'file = "nothere.nc"', ["hydro.file", "nothere.nc", "hydro build"]),
+    "hydro file corrupt": ('file = "ses35.hydro.nc"', 'file = "junk.bin"', ["hydro.file", "junk.bin", "rebuild"]),
+}
+
+
+@pytest.mark.parametrize("case", list(CONFIG))
+def test_bad_vessel_config(case, work, capsys):
+    old, new, words = CONFIG[case]
+    path = _vessel_with(work, old, new)
+    assert main(["run", path, "--duration", "1", "--quiet", "--out", "x.mcap"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("ses-sim: error: ") and all(w in line for w in words), line
+    assert not (work / "x.mcap").exists()
+
+
+CLI = {  # name: (options of `run`, words the message must hold)
+    "duration inf": (["--duration", "inf"], ["--duration", "inf"]),
+    "duration negative": (["--duration", "-1"], ["--duration", "-1"]),
+    "duration zero": (["--duration", "0"], ["--duration"]),
+    "speed nan": (["--speed-kn", "nan"], ["--speed-kn", "nan"]),
+    "speed huge": (["--speed-kn", "500"], ["--speed-kn", "500"]),
+    "speed negative": (["--speed-kn", "-3"], ["--speed-kn"]),
+    "hs inf": (["--hs", "inf"], ["--hs"]),
+    "gamma zero": (["--gamma", "0"], ["--gamma"]),
+    "tp tiny": (["--tp", "0.1"], ["--tp"]),
+    "seed negative": (["--seed", "-1"], ["--seed"]),
+    "dt tiny": (["--dt", "1e-7"], ["--dt"]),
+    "dt huge": (["--dt", "5"], ["--dt"]),
+    "ramp nan": (["--ramp", "nan"], ["--ramp"]),
+    "ramp inf": (["--ramp", "inf"], ["--ramp"]),
+    "too many steps": (["--duration", "1e6", "--dt", "1e-5"], ["steps"]),
+    "log rate zero": (["--log-rate", "0"], ["--log-rate"]),
+    "log rate off the steps": (["--log-rate", "33"], ["--log-rate"]),
+    "regular height zero": (["--sea", "regular", "--height", "0"], ["--height"]),
+    "initial heave huge": (["--initial-heave", "50"], ["--initial-heave"]),
+    "initial pitch huge": (["--initial-pitch", "90"], ["--initial-pitch"]),
+    "breaking wave": (["--sea", "regular", "--height", "10", "--period", "3"], ["H/λ", "breaking", "--height"]),
+    "breaking wave, shorter": (["--sea", "regular", "--height", "3", "--period", "3"], ["H/λ", "breaking"]),
+    "sea the step cannot carry": (["--sea", "regular", "--height", "0.02", "--period", "0.6", "--dt", "0.05", "--log-rate", "20"], ["omega"]),
+}
+
+
+@pytest.mark.parametrize("case", list(CLI))
+def test_bad_run_option(case, work, capsys):
+    options, words = CLI[case]
+    assert main(["run", "v.toml", "--quiet", "--out", "x.mcap", *options]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("ses-sim: error: ") and all(w in line for w in words), line
+
+
+def test_ride_control_on_without_valves(work, capsys):
+    text = (work / "v.toml").read_text()
+    start = text.index("[[ride_control.valves]]")
+    (work / "novalves.toml").write_text(text[:start] + text[text.index("[operation]"):])
+    assert main(["run", "novalves.toml", "--ride-control", "on", "--quiet", "--out", "x.mcap"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "--ride-control on" in line and "no vent valves" in line
+
+
+FILES = {  # name: (command, words)
+    "vessel file missing": (["run", "nothere.toml"], ["nothere.toml"]),
+    "vessel file not UTF-8": (["run", "latin1.toml"], ["latin1.toml", "UTF-8"]),
+    "replay of a missing log": (["replay", "nothere.mcap", "--save", "x.rrd"], ["nothere.mcap"]),
+    "replay of a file that is no log": (["replay", "notes.txt", "--save", "x.rrd"], ["notes.txt", "MCAP"]),
+    "run --from a file that is no log": (["run", "--from", "notes.txt", "--out", "x.mcap"], ["notes.txt"]),
+    "run --from a missing log": (["run", "--from", "nothere.mcap", "--out", "x.mcap"], ["nothere.mcap"]),
+    "inspect a missing hydro file": (["hydro", "inspect", "nothere.nc"], ["nothere.nc"]),
+    "out is the vessel file": (["run", "v.toml", "--out", "v.toml", "--duration", "1"], ["--out", "input"]),
+    "out is the hydro file": (["run", "v.toml", "--out", "ses35.hydro.nc", "--duration", "1"], ["--out", "input"]),
+    "out is another kind of file": (["run", "v.toml", "--out", "notes.txt", "--duration", "1"], ["--out", "not a run log"]),
+    "out is a folder": (["run", "v.toml", "--out", ".", "--duration", "1"], ["--out"]),
+    "out is empty": (["run", "v.toml", "--out", "", "--duration", "1"], ["--out"]),
+    "out is a device": (["run", "v.toml", "--out", "/dev/full", "--duration", "1"], ["--out", "/dev/full"]),
+    "out in a missing folder": (["run", "v.toml", "--out", "nodir/x.mcap", "--duration", "1"], ["--out", "nodir"]),
+    "out where nothing can be written": (["run", "v.toml", "--out", "/proc/x.mcap", "--duration", "1"], ["/proc"]),
+    "replay save over its log": (["replay", "LOG", "--save", "LOG"], ["--save", "input"]),
+    "replay save into a missing folder": (["replay", "LOG", "--save", "nodir/x.rrd"], ["--save", "nodir"]),
+    "replay save over a vessel file": (["replay", "LOG", "--save", "v.toml"], ["--save", "not a Rerun"]),
+    "inspect png into a missing folder": (["hydro", "inspect", "ses35.hydro.nc", "--png", "nodir/x.png"], ["--png"]),
+    "build into a missing folder": (["hydro", "build", "v.toml", "--out", "nodir/x.nc"], ["--out", "nodir"]),
+}
+
+
+@pytest.mark.parametrize("case", list(FILES))
+def test_bad_file_or_path(case, work, capsys):
+    command, words = FILES[case]
+    (work / "latin1.toml").write_bytes((work / "v.toml").read_text().replace("Faltinsen", "Fältinsen").encode("latin-1"))
+    if "LOG" in command:
+        log = _ok_log(work)
+        capsys.readouterr()
+        command = [log if c == "LOG" else c for c in command]
+    before = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in work.iterdir() if p.is_file()}
+    assert main(command) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("ses-sim: error: ") and all(w in line for w in words), line
+    # nothing the command was given, or found there, was changed
+    after = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in work.iterdir() if p.is_file()}
+    assert {k: v for k, v in after.items() if k in before} == before
+
+
+def test_inspect_writes_its_figure_in_the_working_folder(work, capsys):
+    """Not beside its input, which for a shipped file is inside the installed package."""
+    package = HYDRO.parent
+    listing = sorted(p.name for p in package.iterdir())
+    assert main(["hydro", "inspect", str(HYDRO)]) == 0
+    assert (work / "ses35.hydro.png").read_bytes().startswith(b"\x89PNG")
+    assert sorted(p.name for p in package.iterdir()) == listing
+
+
+def test_an_older_log_is_replaced_only_by_a_complete_one(work):
+    log = _ok_log(work)
+    old = (work / log).read_bytes()
+    assert main(["run", "v.toml", "--duration", "2", "--quiet", "--out", log]) == 0
+    assert (work / log).read_bytes() != old
+    assert not list(work.glob(".*partial"))
