@@ -27,12 +27,18 @@ Examples:
 """
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, like every other error of the CLI."""
+
+    def error(self, message: str):
+        self.exit(2, f"ses-sim: error: {self.prog.removeprefix('ses-sim ')}: {message} (see `{self.prog} --help`)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="ses-sim", description=DESCRIPTION,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = _Parser(prog="ses-sim", description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     # -v and --debug work before and after the command; given after, the subparser's
     # copy (SUPPRESS: no default of its own) sets them
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     for parser, default in ((p, False), (common, argparse.SUPPRESS)):
         parser.add_argument("-v", "--verbose", action="store_true", default=default,
                             help="report progress details (library log messages at INFO)")
@@ -56,6 +62,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--tp", type=float, default=6.0, help="peak period of the irregular sea [s]")
     r.add_argument("--gamma", type=float, default=3.3, help="JONSWAP peak enhancement factor")
     r.add_argument("--seed", type=int, default=1, help="random seed of the irregular sea (same seed, same record)")
+    r.add_argument("--accept-spectrum-cut", action="store_true",
+                   help="run an irregular sea even when the frequency cut keeps less than 95 %% of its energy")
     r.add_argument("--speed-kn", type=float, default=None, help="forward speed [kn] (default: the vessel's)")
     r.add_argument("--duration", type=float, default=300.0, help="simulated time [s]")
     r.add_argument("--dt", type=float, default=0.005, help="Runge-Kutta time step [s]")
@@ -109,7 +117,8 @@ def _sea(args, vessel, options):
         return waves.calm()
     if args.sea == "regular":
         return waves.regular(args.height, args.period, g=vessel.environment.g_m_s2)
-    return irregular_head_sea(vessel, args.sea, args.hs, args.tp, gamma=args.gamma, seed=args.seed, options=options)
+    return irregular_head_sea(vessel, args.sea, args.hs, args.tp, gamma=args.gamma, seed=args.seed, options=options,
+                              accept_cut=args.accept_spectrum_cut)
 
 
 #: the range of every number ``ses-sim run`` takes (closed; out of it, or not finite, is refused)
@@ -119,10 +128,6 @@ RUN_OPTION_RANGES = {
     "--gamma": (1.0, 20.0), "--seed": (0, 2**32 - 1), "--speed-kn": (0.0, 100.0),
     "--initial-heave": (-5.0, 5.0), "--initial-pitch": (-20.0, 20.0),
 }
-#: the most steps a run may take: the velocity history alone is 16 bytes a step
-MAX_STEPS = 5e7
-
-
 #: the first bytes of each kind of file a command writes
 FILE_MAGIC = {"run log (MCAP)": (b"\x89MCAP0\r\n",), "Rerun recording (.rrd)": (b"RRF2",),
               "PNG figure": (b"\x89PNG",), "hydro file (NetCDF)": (b"\x89HDF", b"CDF")}
@@ -183,16 +188,13 @@ def _run_case(args):
             raise ConfigError(f"--ride-control on: {vessel.name} has no vent valves: add [[ride_control.valves]] "
                               "to the vessel file")
         vessel = with_value(vessel, "ride_control.enabled", args.ride_control == "on", "--ride-control")
-    if args.duration / args.dt > MAX_STEPS:
-        raise ConfigError(f"--duration/--dt: {args.duration / args.dt:.3g} steps is more than {MAX_STEPS:.0e}: "
-                          "shorten the run or lengthen the step")
     options = RunOptions(duration_s=args.duration, dt_s=args.dt, log_rate_hz=args.log_rate, ramp_s=args.ramp,
                          initial_heave_m=args.initial_heave, initial_pitch_rad=math.radians(args.initial_pitch),
                          radiation_memory=not args.no_memory, progress=not args.quiet, keep_traces=False)
     try:
         options.steps()
     except ValueError as err:
-        raise ConfigError(f"--log-rate/--dt: {err}") from None
+        raise ConfigError(f"--duration/--dt/--log-rate: {err}") from None
     return vessel, _sea(args, vessel, options), options
 
 
@@ -285,7 +287,7 @@ def _cmd_hydro(args) -> int:
             import capytaine  # noqa: F401  (the BEM; an optional extra)
         except ImportError:
             raise ConfigError("hydro build: the BEM needs Capytaine, which is not installed: "
-                              "pip install \"ses-sim[bem]\" (running a vessel with a hydro file does not need it)") from None
+                              "pip install \"ses-sim[bem]\", or \".[bem]\" in a source tree (running a vessel with a hydro file does not need it)") from None
         vessel = load_vessel(args.vessel)
         target = args.out if args.out is not None else vessel.hydro_path()
         if target is not None:  # checked before the minutes of BEM
@@ -334,6 +336,9 @@ def main(argv: list[str] | None = None) -> int:
                 "replay": _cmd_replay}
     try:
         return commands[args.command](args)
+    except BrokenPipeError:  # `ses-sim show ses35 | head`: the reader has all it wants
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (SesSimError, OSError) as err:
         if args.debug:
             import traceback

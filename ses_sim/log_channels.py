@@ -83,6 +83,7 @@ PANEL_TITLES: dict[str, str] = {
     "air": "air volumes, masses, footprint",
     "waves": "incident waves",
     "seals": "seal gaps and contact",
+    "hull": "keel immersion and wet-deck clearance",
     "flows": "air flows",
     "forces": "heave forces",
     "moments": "pitch moments (bow down +)",

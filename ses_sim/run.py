@@ -28,8 +28,12 @@ from .integrator import STATUS_OK
 from .log_channels import RunLogWriter, SealGeometry
 from .mcap_log import read_metadata
 from .summary import RunningStatistics
-from .waves import (CHUNK_STEP_MULTIPLE, WaveComponents, default_frequency_range, encounter_frequency, irregular,
-                    sea_from_record, sea_record, wave_table)
+from .waves import (CHUNK_STEP_MULTIPLE, WaveComponents, default_frequency_range, encounter_frequency,
+                    energy_share_below, irregular, sea_from_record, sea_record, wave_table)
+
+
+#: the most steps a run may take (its velocity history is 16 bytes a step)
+MAX_STEPS = 5e7
 
 
 @dataclass(frozen=True)
@@ -69,7 +73,12 @@ class RunOptions:
     keep_traces: bool = True
 
     def steps(self) -> tuple[int, int]:
-        """(number of steps, steps per logged sample), checked."""
+        """(number of steps, steps per logged sample), checked (``ValueError`` names what is wrong)."""
+        if not (math.isfinite(self.duration_s) and math.isfinite(self.dt_s) and self.dt_s > 0):
+            raise ValueError(f"duration_s {self.duration_s} and dt_s {self.dt_s} must be finite, dt_s positive")
+        if self.duration_s / self.dt_s > MAX_STEPS:
+            raise ValueError(f"duration_s / dt_s = {self.duration_s / self.dt_s:.3g} steps is more than {MAX_STEPS:.0e}: "
+                             "shorten the run or lengthen the step")
         n = int(round(self.duration_s / self.dt_s))
         every = self.dt_s * self.log_rate_hz
         log_every = int(round(1.0 / every)) if every <= 1.0 else 1
@@ -255,7 +264,7 @@ def simulate(
             timings["integration"] += t_integrated - t_waves
             timings["logging"] += _time.perf_counter() - t_integrated
             if bar is not None:
-                bar.update(steps * dt)
+                bar.update(min(steps * dt, bar.total - bar.n))  # float sums must not pass the total
     except KeyboardInterrupt:
         stopped = True
     finally:
@@ -355,9 +364,13 @@ def _traces(rows: np.ndarray, dt_log: float, vessel: Vessel, equilibrium: Equili
     return ds
 
 
+#: an irregular sea cut to keep less of its spectrum's energy than this is refused (unless accepted)
+MIN_ENERGY_SHARE = 0.95
+
+
 def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, gamma: float = 3.3, seed: int = 0,
                        options: RunOptions = RunOptions(),
-                       hydro: HullHydrodynamics | None = None) -> WaveComponents:
+                       hydro: HullHydrodynamics | None = None, accept_cut: bool = False) -> WaveComponents:
     """An irregular head sea at the vessel's speed for the run ``options`` describe.
 
     The duration and the time step are the run's (one source): the record does not
@@ -365,7 +378,9 @@ def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, 
     (:func:`ses_sim.waves.default_frequency_range`) is cut at the lowest of the
     frequency whose encounter frequency RK4 resolves at ``options.dt_s``
     (:func:`default_omega_max`) and the highest BEM frequency of the hull data
-    (``hydro``, else read from the vessel's hydro file).
+    (``hydro``, else read from the vessel's hydro file). A cut that keeps less than
+    ``MIN_ENERGY_SHARE`` of the spectrum's energy is refused (:class:`ConfigError`)
+    unless ``accept_cut``: the run would not be the sea asked for.
     """
     g = vessel.environment.g_m_s2
     caps = [default_frequency_range(spectrum, tp_s, gamma)[1], default_omega_max(options.dt_s, vessel.speed_m_s, g)]
@@ -373,6 +388,12 @@ def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, 
         caps.append(float(hydro.data.omega.max()))
     elif vessel.hydro.enabled and vessel.hydro_path() is not None and vessel.hydro_path().is_file():
         caps.append(float(read_hull_data(vessel)[0].omega.max()))
+    share = energy_share_below(spectrum, hs_m, tp_s, gamma, min(caps))
+    if share < MIN_ENERGY_SHARE and not accept_cut:
+        raise ConfigError(
+            f"sea: cut at {min(caps):.2f} rad/s (what the time step and the hydro data carry), the spectrum keeps "
+            f"{share:.0%} of its energy (Hs {hs_m * share ** 0.5:.3g} m of {hs_m:g} m): reduce --dt, use a longer --tp, "
+            "or accept the cut with --accept-spectrum-cut")
     return irregular(spectrum, hs_m, tp_s, gamma=gamma, seed=seed, duration_s=options.duration_s,
                      omega_max=min(caps), g=g, speed_m_s=vessel.speed_m_s)
 

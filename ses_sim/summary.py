@@ -53,11 +53,13 @@ class RunningStatistics:
         return self.after_s if self._after.n > 0 else 0.0
 
     def dataset(self) -> xr.Dataset:
-        """The statistics as a dataset: one variable per channel along ``stat`` = mean, rms, max_abs."""
+        """The statistics as a dataset: one variable per channel along ``stat`` = mean, rms,
+        max_abs, min and share_nonpositive (the share of samples at or below zero: a closed
+        seal gap, a keel out of the water)."""
         m = self._after if self._after.n > 0 else self._all
-        mean, rms, max_abs = m.result()
-        data = {name: ("stat", [mean[i], rms[i], max_abs[i]]) for i, name in enumerate(self.names)}
-        return xr.Dataset(data, coords={"stat": ["mean", "rms", "max_abs"]})
+        columns = m.result()
+        data = {name: ("stat", [c[i] for c in columns]) for i, name in enumerate(self.names)}
+        return xr.Dataset(data, coords={"stat": ["mean", "rms", "max_abs", "min", "share_nonpositive"]})
 
 
 class _Moments:
@@ -67,6 +69,8 @@ class _Moments:
         self.s1 = np.zeros(n)
         self.s2 = np.zeros(n)
         self.max_abs = np.zeros(n)
+        self.min = np.full(n, np.inf)
+        self.nonpositive = np.zeros(n)
 
     def add(self, rows: np.ndarray) -> None:
         if rows.shape[0] == 0:
@@ -78,12 +82,14 @@ class _Moments:
         self.s1 += d.sum(axis=0)
         self.s2 += (d * d).sum(axis=0)
         self.max_abs = np.maximum(self.max_abs, np.abs(rows).max(axis=0))
+        self.min = np.minimum(self.min, rows.min(axis=0))
+        self.nonpositive += (rows <= 0.0).sum(axis=0)
 
-    def result(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def result(self) -> tuple[np.ndarray, ...]:
         n = max(self.n, 1)
         mean_d = self.s1 / n
         var = np.maximum(self.s2 / n - mean_d * mean_d, 0.0)
-        return self.shift + mean_d, np.sqrt(var), self.max_abs
+        return self.shift + mean_d, np.sqrt(var), self.max_abs, self.min, self.nonpositive / n
 
 
 def equilibrium_table(eq: Equilibrium) -> str:
@@ -125,6 +131,20 @@ def summary_table(result) -> str:
     for name, label, scale, unit in SUMMARY_ROWS:
         m, r, x = (float(stats[name].sel(stat=s)) * scale for s in ("mean", "rms", "max_abs"))
         lines.append(f"  {label:26s} {m:11.4g} {r:11.4g} {x:11.4g} {unit}")
+    def stat(name: str, what: str) -> float:
+        return float(stats[name].sel(stat=what)) if name in stats else float("nan")
+
+    lines.append(f"  {'seals closed (no gap)':26s} bow {stat('gap_bow', 'share_nonpositive'):.1%}, "
+                 f"stern {stat('gap_stern', 'share_nonpositive'):.1%} of the time")
+    if "keel_immersion_fwd" in stats and result.equilibrium.model.vessel.hydro.enabled:
+        lines.append(f"  {'keel out of the water':26s} at the bow seal {stat('keel_immersion_fwd', 'share_nonpositive'):.1%}, "
+                     f"at the stern seal {stat('keel_immersion_aft', 'share_nonpositive'):.1%} of the time")
+    lines.append(f"  {'wet-deck clearance':26s} least {stat('wet_deck_clearance', 'min'):.3g} m")
+    requested = result.sea.parameters.get("hs_m")
+    if requested is not None:
+        realised = 4.0 * stat("wave_cg", "rms")
+        lines.append(f"  {'wave height Hs = 4σ':26s} {realised:.3g} m realised at the CG, {float(requested):.3g} m "
+                     f"requested ({realised / float(requested) - 1.0:+.0%})")
     t = result.timings
     if t.get("integration", 0) > 0:
         lines.append(f"\n  integration {t['integration']:.2f} s wall for {t_end:g} s simulated "

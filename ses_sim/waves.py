@@ -351,6 +351,14 @@ def _spectrum_function(spectrum: str, hs_m: float, tp_s: float, gamma: float):
     raise ValueError(f"unknown spectrum {spectrum!r}; use 'jonswap' or 'pm'")
 
 
+def energy_share_below(spectrum: str, hs_m: float, tp_s: float, gamma: float, omega_max: float) -> float:
+    """Share of the spectrum's m0 (its energy) at frequencies below ``omega_max``."""
+    s_of_w, _ = _spectrum_function(spectrum, hs_m, tp_s, gamma)
+    below, _ = integrate.quad(lambda w: float(s_of_w(w)), 0.0, omega_max, limit=200)
+    total, _ = integrate.quad(lambda w: float(s_of_w(w)), 0.0, np.inf, limit=200)
+    return below / total
+
+
 def spectral_moments(omega: np.ndarray, density: np.ndarray,
                      orders: tuple[int, ...] = (0, 1, 2, 4)) -> tuple[float, ...]:
     """Spectral moments m_n = ∫ ωⁿ S(ω) dω by the trapezoid rule.

@@ -104,6 +104,7 @@ CLI = {  # name: (options of `run`, words the message must hold)
     "regular height zero": (["--sea", "regular", "--height", "0"], ["--height"]),
     "initial heave huge": (["--initial-heave", "50"], ["--initial-heave"]),
     "initial pitch huge": (["--initial-pitch", "90"], ["--initial-pitch"]),
+    "spectrum cut too low": (["--tp", "1.2"], ["keeps", "energy", "--accept-spectrum-cut"]),
     "breaking wave": (["--sea", "regular", "--height", "10", "--period", "3"], ["H/λ", "breaking", "--height"]),
     "breaking wave, shorter": (["--sea", "regular", "--height", "3", "--period", "3"], ["H/λ", "breaking"]),
     "sea the step cannot carry": (["--sea", "regular", "--height", "0.02", "--period", "0.6", "--dt", "0.05", "--log-rate", "20"], ["omega"]),
@@ -116,6 +117,15 @@ def test_bad_run_option(case, work, capsys):
     assert main(["run", "v.toml", "--quiet", "--out", "x.mcap", *options]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert line.startswith("ses-sim: error: ") and all(w in line for w in words), line
+
+
+def test_a_low_cut_can_be_accepted_and_the_summary_shows_what_was_realised(work, capsys):
+    assert main(["run", "v.toml", "--tp", "1.2", "--accept-spectrum-cut", "--duration", "60", "--quiet",
+                 "--out", "x.mcap"]) == 0
+    line = next(l for l in capsys.readouterr().out.splitlines() if "Hs = 4σ" in l)
+    realised = float(line.split()[5])
+    assert realised < 0.4 * 0.5  # far less than the 0.5 m asked for, and the table says so
+    assert "0.5 m requested" in line
 
 
 def test_ride_control_on_without_valves(work, capsys):

@@ -108,9 +108,11 @@ def test_divergence_returns_status_message_and_traces(tmp_path):
     assert result.message.startswith(f"run stopped at t = {t_stop:.3f} s: ") and "log kept" in result.message
     assert cause in result.equilibrium.model.layout.status_messages().values()
     tr = result.traces
-    # traces up to the stop: the pitch ran away first (it grows tenfold), and what was logged is finite
+    # traces up to the stop: the pitch ran away (from a wave response of ~1e-3 rad to
+    # several degrees, where the bow meets the water), and what was logged is finite
     assert t_stop - 1.0 / options.log_rate_hz <= tr.time.values[-1] <= t_stop
-    assert np.all(np.isfinite(tr.pitch.values)) and np.max(np.abs(tr.pitch.values[-100:])) > 0.1
+    assert np.all(np.isfinite(tr.pitch.values)) and np.max(np.abs(tr.pitch.values[-100:])) > 0.05
+    assert np.max(np.abs(tr.pitch.values[:1000])) < 0.01
     logged = read_log(path)
     np.testing.assert_array_equal(logged.pitch.values, tr.pitch.values)
     # the CLI says the same in one line, exit 2

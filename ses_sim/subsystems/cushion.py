@@ -32,6 +32,18 @@ def mass_flow_scale(vessel) -> float:
 
 
 @kernel
+def wet_deck_clearance(wet_deck: float, depression: float, x_fwd: float, x_aft: float, z3: float, z5: float,
+                       zeta_fwd: float, zeta_aft: float) -> float:
+    """Least height [m] of the wet deck above the water inside the cushion, at its two ends (negative: immersed).
+
+    The deck is at ``h + z3 − x z5`` above the design waterline; the inner water at
+    ``ζ(x)`` less the depression the cushion pressure keeps.
+    """
+    return min(wet_deck + z3 - x_fwd * z5 - zeta_fwd + depression,
+               wet_deck + z3 - x_aft * z5 - zeta_aft + depression)
+
+
+@kernel
 def outflow_mass(rho_outflow: float, q_outflow: float) -> float:
     """Mass flow [kg/s] of the summed cushion-to-atmosphere volume flow at the outflow density."""
     return rho_outflow * q_outflow
@@ -80,6 +92,7 @@ class Cushion(Subsystem):
             # equilibrium sets the run's stopping volume from the rest volume
             "v_min": 1e-3 * c.beam_m * c.length_m * c.wet_deck_height_m,
             "p_ambient": env.p_ambient_pa, "rho_air": env.rho_air_kg_m3, "kappa": env.kappa,
+            "deck_limit": 0.0,
         }
 
     def stages(self):
@@ -89,7 +102,9 @@ class Cushion(Subsystem):
                                     "air_mass_cushion"),
                       ("cushion_area", "cushion_x_centroid", "v_cushion", "rho_cushion", "p_cushion",
                        "rho_cushion_outflow", "f_cushion_heave", "f_cushion_pitch")),
-                Stage(outflow_mass, ("rho_cushion_outflow", "q_outflow_cushion"), ("mdot_outflow_cushion",)))
+                Stage(outflow_mass, ("rho_cushion_outflow", "q_outflow_cushion"), ("mdot_outflow_cushion",)),
+                Stage(wet_deck_clearance, ("p.wet_deck", "p.depression", "p.x_bow_edge", "p.x_aft", "z3", "z5",
+                                           "wave_bow_seal", "wave_stern_seal"), ("wet_deck_clearance",)))
 
     def sums(self):
         # q_outflow_cushion: volume flows from the cushion to the atmosphere (seal gaps,
@@ -104,7 +119,8 @@ class Cushion(Subsystem):
         c = self.vessel.cushion
         return (WaveTerm("cushion_wave_integral", "area_integral", x_aft_m=c.x_aft_m, x_fwd_m=c.x_fwd_m,
                          beam_m=c.beam_m),
-                WaveTerm("wave_bow_seal", "elevation", x_m=c.x_fwd_m))
+                WaveTerm("wave_bow_seal", "elevation", x_m=c.x_fwd_m),
+                WaveTerm("wave_stern_seal", "elevation", x_m=c.x_aft_m))
 
     def channels(self):
         return (
@@ -117,11 +133,15 @@ class Cushion(Subsystem):
             Channel("mdot_fan_cushion", "kg/s", "air mass flow of the cushion fans", "flows"),
             Channel("f_cushion_heave", "N", "cushion pressure force, up positive", "forces"),
             Channel("f_cushion_pitch", "N m", "cushion pressure moment, bow down positive", "moments"),
+            Channel("wet_deck_clearance", "m", "least wet-deck height above the water in the cushion, at its ends",
+                    "hull"),
         )
 
     def limits(self):
-        return (Limit("v_cushion", "the cushion volume collapsed (wet-deck contact with the water)",
-                      min_param="cushion.v_min"),)
+        return (Limit("wet_deck_clearance", "the wet deck entered the water (at an end of the cushion): a smaller "
+                      "sea, or a higher wet deck", min_param="cushion.deck_limit"),
+                Limit("v_cushion", "the cushion volume collapsed (wet-deck contact with the water)",
+                      min_param="cushion.v_min"))
 
     # --- equilibrium ----------------------------------------------------------------
 

@@ -1,0 +1,61 @@
+"""The physical range of a run: a run that leaves it stops, names the cause, and keeps its log.
+
+* the side hulls out of the water at both ends (the linear hull model no longer holds);
+* the wet deck in the water inside the cushion;
+* a large wave that drives the craft out of its range in the middle of a run.
+
+Each stop is checked against the geometry by hand: the logged clearance that
+tripped it, and the rows before it inside the range.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ses_sim import waves
+from ses_sim.config import load_vessel
+from ses_sim.mcap_log import read_log
+from ses_sim.run import DIVERGED, RunOptions, simulate
+
+
+@pytest.fixture(scope="module")
+def ses35():
+    return load_vessel("ses35")
+
+
+def test_keel_out_of_the_water_stops_the_run(ses35, tmp_path):
+    path = tmp_path / "keel.mcap"
+    r = simulate(ses35, waves.calm(), RunOptions(duration_s=5.0, initial_heave_m=1.0, progress=False),
+                 log_path=path)
+    assert r.status == DIVERGED and "hulls left the water" in r.message and "t = 0.000 s" in r.message
+    # by hand: the keel is 0.703 m deep at rest; lifted 1 m it stands 0.297 m clear at both ends
+    eq = r.equilibrium
+    for name in ("keel_immersion_fwd", "keel_immersion_aft", "hull_immersion"):
+        assert r.traces[name].values[0] == pytest.approx(eq.draft_m - 1.0, abs=1e-12)
+    assert read_log(path).hull_immersion.values[0] == r.traces.hull_immersion.values[0]
+
+
+def test_wet_deck_in_the_water_stops_the_run(ses35, tmp_path):
+    r = simulate(ses35, waves.calm(), RunOptions(duration_s=5.0, initial_heave_m=-2.05, progress=False),
+                 log_path=tmp_path / "deck.mcap")
+    assert r.status == DIVERGED and "wet deck entered the water" in r.message
+    # by hand: at rest the deck is h + z3 above the design waterline (h = 1.512 m, z3 the
+    # equilibrium heave), the inner water p_c/(ρ g) (0.488 m) below it: 2.0 m of air;
+    # 2.05 m down leaves it about 5 cm under water
+    env = ses35.environment
+    air_at_rest = (ses35.cushion.wet_deck_height_m + r.equilibrium.heave_m
+                   + r.equilibrium.p_cushion_pa / (env.rho_water_kg_m3 * env.g_m_s2))
+    clearance = r.traces.wet_deck_clearance.values[0]
+    assert clearance == pytest.approx(air_at_rest - 2.05, abs=1e-9) and clearance < 0.0
+
+
+def test_a_large_sea_stops_the_run_where_it_leaves_the_range(ses35):
+    sea = waves.regular(2.5, 6.0)  # H/λ = 0.044: a real wave, too big for this craft
+    # logged at every step, so that the row that left the range is in the traces
+    r = simulate(ses35, sea, RunOptions(duration_s=60.0, ramp_s=5.0, log_rate_hz=200.0, progress=False))
+    assert r.status == DIVERGED and ("hulls left" in r.message or "wet deck" in r.message)
+    assert 0.5 < r.time_s < 60.0  # in the middle of the run, as the wave grows
+    tr = r.traces
+    inside = np.minimum(tr.hull_immersion.values, tr.wet_deck_clearance.values)
+    assert inside[-1] <= 0.0 and np.all(inside[:-1] > 0.0)
