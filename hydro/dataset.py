@@ -231,10 +231,10 @@ def validate_hydro(ds: xr.Dataset, dofs: Sequence[str] = DEFAULT_DOFS) -> xr.Dat
             hint = (" (solve omega=inf directly, e.g. ses_sim.hydro.bem.solve_demihull)"
                     if name == "added_mass_inf" else " (rebuild the hydro file)")
             raise ValueError(f"hydro dataset is missing variable '{name}'{hint}")
-    for dim in MATRIX_DIMS:
+    for dim in ("omega", *MATRIX_DIMS):
         if dim not in ds.coords:
             raise ValueError(f"hydro dataset has no '{dim}' coordinate (rebuild the hydro file)")
-        missing = set(dofs) - {str(v) for v in ds[dim].values}
+        missing = set(dofs) - {str(v) for v in ds[dim].values} if dim != "omega" else set()
         if missing:
             raise ValueError(f"hydro dataset lacks DOF(s) {sorted(missing)} in '{dim}' "
                              f"(solve the BEM with dofs {list(dofs)})")

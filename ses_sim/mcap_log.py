@@ -845,6 +845,7 @@ def read_log(
     channels: dict[int, Channel] = {}
     metadata: dict[str, dict[str, str]] = {}
     runs: dict[int, list[tuple[int, memoryview]]] = {}
+    lost: list[tuple[float, float]] = []
     complete = False
     # The data section is walked record by record rather than through the summary
     # (which a killed run lacks) or mcap's StreamReader (which parses every message
@@ -872,8 +873,16 @@ def read_log(
                     record = _parse(body, Metadata)
                     metadata[record.name] = record.metadata
                 elif opcode == Opcode.CHUNK:
-                    data = _chunk_records(_parse(body, Chunk))
-                    _split_chunk(memoryview(data), schemas, channels, runs)
+                    chunk = _parse(body, Chunk)
+                    try:
+                        data = _chunk_records(chunk)
+                        _split_chunk(memoryview(data), schemas, channels, runs)
+                    except (McapError, struct.error, UnicodeDecodeError) as exc:
+                        # one damaged chunk loses its own span only: the others are intact
+                        lost.append((chunk.message_start_time / 1e9, chunk.message_end_time / 1e9))
+                        warnings.warn(f"{path}: a corrupt chunk was skipped ({exc}): samples from "
+                                      f"{lost[-1][0]:.3f} s to {lost[-1][1]:.3f} s are lost", RuntimeWarning,
+                                      stacklevel=2)
                 elif opcode == Opcode.FOOTER:
                     complete = True
             except (McapError, struct.error, UnicodeDecodeError) as exc:

@@ -15,6 +15,7 @@ from importlib import resources
 from pathlib import Path
 
 import pytest
+import xarray as xr
 
 from ses_sim.cli import main
 
@@ -29,6 +30,8 @@ def work(tmp_path, monkeypatch):
     shutil.copy(HYDRO, tmp_path / HYDRO.name)
     (tmp_path / "junk.bin").write_bytes(b"\x00\x01 not what it says \xff" * 50)
     (tmp_path / "notes.txt").write_text("my notes\n")
+    with xr.open_dataset(HYDRO) as ds:  # a NetCDF whose frequency coordinate has another name
+        ds.rename({"omega": "frequency"}).to_netcdf(tmp_path / "renamed.nc")
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
@@ -70,6 +73,7 @@ CONFIG = {  # name: (text in ses35.toml, replacement, words the message must hol
     "not toml": ("[mass]", "[mass", ["not valid TOML"]),
     "hydro file missing": ('file = "ses35.hydro.nc"', 'file = "nothere.nc"', ["hydro.file", "nothere.nc", "hydro build"]),
     "hydro file corrupt": ('file = "ses35.hydro.nc"', 'file = "junk.bin"', ["hydro.file", "junk.bin", "rebuild"]),
+    "hydro file without omega": ('file = "ses35.hydro.nc"', 'file = "renamed.nc"', ["hydro.file", "'omega'"]),
 }
 
 
@@ -145,6 +149,8 @@ FILES = {  # name: (command, words)
     "run --from a file that is no log": (["run", "--from", "notes.txt", "--out", "x.mcap"], ["notes.txt"]),
     "run --from a missing log": (["run", "--from", "nothere.mcap", "--out", "x.mcap"], ["nothere.mcap"]),
     "inspect a missing hydro file": (["hydro", "inspect", "nothere.nc"], ["nothere.nc"]),
+    "inspect a hydro file without omega": (["hydro", "inspect", "renamed.nc"], ["renamed.nc", "'omega'"]),
+    "inspect a file that is no NetCDF": (["hydro", "inspect", "junk.bin"], ["junk.bin"]),
     "out is the vessel file": (["run", "v.toml", "--out", "v.toml", "--duration", "1"], ["--out", "input"]),
     "out is the hydro file": (["run", "v.toml", "--out", "ses35.hydro.nc", "--duration", "1"], ["--out", "input"]),
     "out is another kind of file": (["run", "v.toml", "--out", "notes.txt", "--duration", "1"], ["--out", "not a run log"]),

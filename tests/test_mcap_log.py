@@ -264,7 +264,8 @@ def test_missing_and_corrupt_files(tmp_path):
     with pytest.raises(LogFileError, match="empty.mcap"):
         read_log(empty)
 
-    # A complete chunk with damaged bytes is corruption, not truncation.
+    # A complete chunk with damaged bytes is corruption, not truncation: it is skipped,
+    # with a warning naming the file and the time it held (its neighbours are read)
     path = tmp_path / "run.mcap"
     _write(path)
     with open(path, "rb") as f:
@@ -274,8 +275,9 @@ def test_missing_and_corrupt_files(tmp_path):
     data[middle : middle + 8] = bytes(b ^ 0xFF for b in data[middle : middle + 8])
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(bytes(data))
-    with pytest.raises(LogFileError, match="bad.mcap"):
-        read_log(bad)
+    with pytest.warns(RuntimeWarning, match="bad.mcap: a corrupt chunk was skipped"):
+        damaged = read_log(bad)
+    assert damaged.sizes["time"] < read_log(path).sizes["time"]
     with pytest.raises(LogFileError, match="no log group"):
         read_log(path, groups=["hull"])
 
@@ -580,3 +582,46 @@ def test_rerun_converter_gives_scalars_and_a_moving_hull_frame(run_log, tmp_path
     # Rerun stores the transform as float32.
     assert np.allclose(np.array(translation), expected_t, rtol=1e-6, atol=1e-7)
     assert np.allclose(np.array(quaternion), expected_q, rtol=1e-6, atol=1e-7)
+
+
+def _chunk_offsets(path):
+    """(start of body, length) of every chunk record of an MCAP file."""
+    data = path.read_bytes()
+    pos, out = 8, []
+    while pos + 9 <= len(data):
+        opcode, length = struct.unpack_from("<BQ", data, pos)
+        if opcode == 0x06:
+            out.append((pos + 9, length))
+        pos += 9 + length
+    return out
+
+
+def test_one_flipped_byte_loses_one_chunk_only(tmp_path):
+    """A corrupt chunk is skipped with a warning naming its time span; every intact chunk is read."""
+    from ses_sim import load_vessel, waves
+    from ses_sim.replay import replay_to_rrd
+    from ses_sim.run import RunOptions, simulate
+
+    path = tmp_path / "run.mcap"
+    simulate(load_vessel("ses35"), waves.regular(0.3, 4.0), RunOptions(duration_s=200.0, progress=False),
+             log_path=path)
+    whole = read_log(path)
+    chunks = _chunk_offsets(path)
+    assert len(chunks) >= 5
+    start, length = chunks[len(chunks) // 2]
+    damaged = bytearray(path.read_bytes())
+    damaged[start + length // 2] ^= 0xFF
+    bad = tmp_path / "damaged.mcap"
+    bad.write_bytes(bytes(damaged))
+    with pytest.warns(RuntimeWarning, match=r"corrupt chunk was skipped.*samples from [0-9.]+ s to [0-9.]+ s are lost"):
+        ds = read_log(bad)
+    t_all, t_kept = whole.time.values, ds.time.values
+    assert 0 < t_all.size - t_kept.size < t_all.size / 3  # one chunk's samples are gone, no more
+    kept = np.isin(t_all, t_kept)
+    np.testing.assert_array_equal(ds.heave.values, whole.heave.values[kept])
+    # the lost samples are one contiguous span
+    lost = np.flatnonzero(~kept)
+    assert np.all(np.diff(lost) == 1)
+    # and the replay reads the same way
+    with pytest.warns(RuntimeWarning, match="corrupt chunk"):
+        assert replay_to_rrd(bad, tmp_path / "damaged.rrd").stat().st_size > 0
