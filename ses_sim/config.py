@@ -232,8 +232,19 @@ class Vessel(_Strict):
             )
         if c.beam_m > h.spacing_m - h.beam_m + 1e-9:
             raise ValueError("cushion.beam_m: exceeds the clear space between the hulls (hull.spacing_m - hull.beam_m)")
+        if c.wet_deck_height_m <= 0.0:
+            raise ValueError(f"cushion.wet_deck_height_m: {c.wet_deck_height_m} m puts the wet deck below the "
+                             "waterline: the cushion needs it above the water")
         if c.wet_deck_height_m <= max(self.bow_seal.edge_height_m, self.stern_seal.edge_height_m):
             raise ValueError("cushion.wet_deck_height_m: must be above the seal edges")
+        for name, seal in (("bow_seal", self.bow_seal), ("stern_seal", self.stern_seal)):
+            if seal.edge_height_m <= -h.draft_m:
+                raise ValueError(f"{name}.edge_height_m: {seal.edge_height_m} m is below the keel ({-h.draft_m} m): "
+                                 "a seal edge lies between the keel and the wet deck")
+        s = self.stern_seal
+        if s.bag_volume_m3 <= s.cushion_volume_taken_m3:
+            raise ValueError(f"stern_seal.bag_volume_m3: {s.bag_volume_m3} m3 is not larger than the cushion volume "
+                             f"it takes ({s.cushion_volume_taken_m3} m3): the bag holds at least what it displaces")
         for i, valve in enumerate(self.ride_control.valves):
             if not c.x_aft_m < valve.x_m < c.x_fwd_m:
                 raise ValueError(f"ride_control.valves.{i}.x_m: {valve.x_m} m is outside the cushion "

@@ -170,3 +170,25 @@ def solve_equilibrium(model: CraftModel) -> Equilibrium:
     for sub in layout.subsystems:
         final.update({f"{sub.name}.{k}": val for k, val in sub.after_equilibrium(trial).items()})
     return Equilibrium(unknowns=values, rest_state=y, outputs=o, residual=res, model=trial_model.with_params(final))
+
+
+def static_stiffness(model: CraftModel, rest_state: np.ndarray) -> np.ndarray:
+    """Heave–pitch stiffness K [N/m, N m/rad] of the craft at rest, its air masses held.
+
+    ``K = −M ∂a/∂η`` by central differences of the time loop's own accelerations, so
+    everything that restores or upsets is in it: hull buoyancy, gravity (``−m g z_G``
+    in pitch), the cushion's adiabatic air spring and its moving pressure centre, the
+    seals, and the speed terms of the hull (the Munk moment ``C∞,55``). Call it on a
+    model with the hull hydrodynamics attached.
+    """
+    layout = model.layout
+    jac = np.zeros((2, 2))
+    for j, (name, step) in enumerate((("heave", 1e-3), ("pitch", 1e-4))):
+        up, down = rest_state.copy(), rest_state.copy()
+        up[layout.state(name)] += step
+        down[layout.state(name)] -= step
+        a_up, a_down = evaluate_at(model, up)[0], evaluate_at(model, down)[0]
+        for i, rate in enumerate(layout.dof_velocity_states):
+            jac[i, j] = (a_up[layout.state(rate)] - a_down[layout.state(rate)]) / (2.0 * step)
+    return -np.linalg.inv(model.param("rigid_body.minv").reshape(2, 2)) @ jac
+

@@ -21,10 +21,10 @@ import numpy as np
 import xarray as xr
 
 from .config import Vessel, resolved_toml, vessel_from_toml, vessel_toml_text
-from .equilibrium import Equilibrium, equilibrium_of
+from .equilibrium import Equilibrium, equilibrium_of, static_stiffness
 from .errors import ConfigError
 from .hull import HullHydrodynamics, attach_hydrodynamics, load_hull_hydrodynamics, read_hull_data
-from .integrator import STATUS_OK
+from .integrator import STATUS_NOT_FINITE, STATUS_OK
 from .log_channels import RunLogWriter, SealGeometry
 from .mcap_log import read_metadata
 from .summary import RunningStatistics
@@ -200,6 +200,7 @@ def simulate(
     model, kernel_half, radiation_ss, excitation = attach_hydrodynamics(equilibrium.model, hydro, sea, dt,
                                                                         memory=options.radiation_memory)
     layout = model.layout
+    check_static_stability(model, equilibrium)
     y = np.concatenate([equilibrium.state(), np.zeros(radiation_ss.shape[0] - layout.n_dof)])
     y[layout.state("heave")] = options.initial_heave_m
     y[layout.state("pitch")] = options.initial_pitch_rad
@@ -281,8 +282,12 @@ def simulate(
         result_status, message = STOPPED, f"run interrupted at t = {n_done * dt:.3f} s{where}"
     elif status != STATUS_OK:
         result_status = DIVERGED
-        message = (f"run stopped at t = {n_done * dt:.3f} s: {layout.status_messages()[status]}; "
-                   f"reduce --dt, the sea state or the speed{where}")
+        cause = layout.status_messages()[status]
+        if status == STATUS_NOT_FINITE:
+            bad = [n for n, v in zip(layout.state_names(y.size), y) if not np.isfinite(v)]
+            cause += (f" (first: {', '.join(bad[:3])}): reduce --dt, or check the vessel's stability and "
+                      "its hydro data (`ses-sim hydro inspect`)")
+        message = f"run stopped at t = {n_done * dt:.3f} s: {cause}{where}"
     else:
         result_status, message = COMPLETED, f"completed {n_done * dt:g} s"
     return RunResult(result_status, message, traces, statistics, equilibrium, sea, options,
@@ -338,6 +343,24 @@ def case_from_log(path: str | Path) -> tuple[Vessel, WaveComponents, RunOptions]
     if sea is None:
         raise ConfigError(f"--from {path}: the log's sea record holds no wave components")
     return vessel, sea, options
+
+
+def check_static_stability(model, equilibrium: Equilibrium) -> None:
+    """Refuse a craft that is statically unstable at rest (:class:`ConfigError`, with the stiffness).
+
+    The smallest eigenvalue of the symmetric part of :func:`ses_sim.equilibrium.static_stiffness`
+    must not be negative (beyond round-off: a neutral mode, as in pitch of a closed
+    cushion on no hulls, passes).
+    """
+    k = static_stiffness(model, equilibrium.state())
+    values, vectors = np.linalg.eigh(0.5 * (k + k.T))
+    if values[0] < -1e-6 * max(abs(values[-1]), 1.0):
+        mode = "pitch" if abs(vectors[1, 0]) > abs(vectors[0, 0]) else "heave"
+        raise ConfigError(
+            f"{model.vessel.name}: statically unstable in {mode} at rest (stiffness {values[0]:.3g} "
+            f"{'N m/rad' if mode == 'pitch' else 'N/m'}; pitch C55 = {k[1, 1]:.3g} N m/rad with gravity "
+            f"-m g z_G = {-model.param('rigid_body.mg_zg'):.3g} N m and the hull's speed terms): lower mass.zg_m, "
+            "or give the hulls more waterplane")
 
 
 def _progress(options: RunOptions, name: str):

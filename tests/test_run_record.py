@@ -21,6 +21,7 @@ import pytest
 from conftest import ses35_dict
 from ses_sim import waves
 from ses_sim.config import load_vessel, resolved_toml, vessel_from_dict, vessel_from_toml
+from ses_sim.errors import ConfigError
 from ses_sim.mcap_log import read_log, read_metadata
 from ses_sim.run import COMPLETED, DIVERGED, RunOptions, case_from_log, simulate
 
@@ -91,38 +92,44 @@ def test_run_from_a_log_repeats_it_bit_for_bit(logged_at_20_kn, tmp_path):
     assert logged_at_20_kn.read_bytes() == before
 
 
-def _unstable_in_pitch():
-    """ses35 with its CG 20 m up: statically unstable in pitch, the run diverges in about half a minute."""
-    v = load_vessel("ses35")
-    return v.model_copy(update={"mass": v.mass.model_copy(update={"zg_m": 20.0})})
-
-
 def test_divergence_returns_status_message_and_traces(tmp_path):
+    """A wave too big for the craft drives it out of its range: the run returns, it does not raise."""
     path = tmp_path / "diverged.mcap"
-    options = RunOptions(duration_s=120.0, progress=False)
-    result = simulate(_unstable_in_pitch(), waves.regular(0.2, 5.0), options, log_path=path)
+    options = RunOptions(duration_s=60.0, ramp_s=5.0, progress=False)
+    sea = waves.regular(2.5, 6.0)
+    result = simulate(load_vessel("ses35"), sea, options, log_path=path)
     assert result.status == DIVERGED and not result.success
     t_stop = result.time_s
     assert 0.0 < t_stop < options.duration_s
-    cause = result.message.split(": ", 1)[1].split(";")[0]
+    cause = result.message.split(": ", 1)[1]
     assert result.message.startswith(f"run stopped at t = {t_stop:.3f} s: ") and "log kept" in result.message
-    assert cause in result.equilibrium.model.layout.status_messages().values()
-    tr = result.traces
-    # traces up to the stop: the pitch ran away (from a wave response of ~1e-3 rad to
-    # several degrees, where the bow meets the water), and what was logged is finite
+    assert any(cause.startswith(m) for m in result.equilibrium.model.layout.status_messages().values())
+    tr = result.traces  # traces up to the stop, finite, and the same as the log kept
     assert t_stop - 1.0 / options.log_rate_hz <= tr.time.values[-1] <= t_stop
-    assert np.all(np.isfinite(tr.pitch.values)) and np.max(np.abs(tr.pitch.values[-100:])) > 0.05
-    assert np.max(np.abs(tr.pitch.values[:1000])) < 0.01
-    logged = read_log(path)
-    np.testing.assert_array_equal(logged.pitch.values, tr.pitch.values)
+    assert np.all(np.isfinite(tr.heave.values)) and np.ptp(tr.heave.values) > 0.1
+    np.testing.assert_array_equal(read_log(path).heave.values, tr.heave.values)
     # the CLI says the same in one line, exit 2
-    vessel_file = tmp_path / "unstable.toml"
-    vessel_file.write_text(resolved_toml(_unstable_in_pitch()))
     out = tmp_path / "cli.mcap"
-    r = ses_sim_cli("run", str(vessel_file), "--sea", "regular", "--height", "0.2", "--period", "5",
-                    "--duration", "120", "--quiet", "--out", str(out))
+    r = ses_sim_cli("run", "--sea", "regular", "--height", "2.5", "--period", "6", "--ramp", "5",
+                    "--duration", "60", "--quiet", "--out", str(out))
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines() == [f"ses-sim: error: {result.message.replace(str(path), str(out))}"]
+
+
+def test_statically_unstable_craft_is_refused_with_its_stiffness(tmp_path):
+    """ses35 with its CG 20 m up: gravity's −m g z_G outweighs the waterplane and the cushion."""
+    v = load_vessel("ses35")
+    unstable = v.model_copy(update={"mass": v.mass.model_copy(update={"zg_m": 20.0})})
+    with pytest.raises(ConfigError, match=r"statically unstable in pitch .*-m g z_G = -2\.75e\+07 N m"):
+        simulate(unstable, waves.calm(), RunOptions(duration_s=1.0, progress=False))
+    # by hand: the waterplane of the two box hulls, ρ g 2B L³/12 = 4.0e7 N m/rad, outweighs
+    # gravity's 2.75e7 N m: at rest in the water the same craft is stable and runs; at
+    # 50 kn the Munk moment of the hulls (C∞,55 = −U² A33(0)) tips it over
+    h, env = v.hull, v.environment
+    waterplane = env.rho_water_kg_m3 * env.g_m_s2 * 2 * h.beam_m * h.length_m ** 3 / 12
+    assert waterplane > v.mass.mass_kg * env.g_m_s2 * 20.0
+    at_rest = unstable.model_copy(update={"operation": unstable.operation.model_copy(update={"speed_kn": 0.0})})
+    assert simulate(at_rest, waves.calm(), RunOptions(duration_s=1.0, progress=False)).status == "completed"
 
 
 def test_one_top_level_name_and_no_capytaine_for_a_shipped_run(tmp_path):

@@ -111,8 +111,10 @@ class RigidBody(Subsystem):
         )
 
     def limits(self):
-        msg = f"the motions left the physical range (|heave| > {MAX_HEAVE_M:g} m or |pitch| > {MAX_PITCH_RAD:g} rad)"
-        return (Limit("heave", msg, max_abs=MAX_HEAVE_M), Limit("pitch", msg, max_abs=MAX_PITCH_RAD))
+        return (Limit("heave", f"the heave left the physical range (|heave| > {MAX_HEAVE_M:g} m): a smaller sea, or "
+                      "check the vessel's lift (fans, seals)", max_abs=MAX_HEAVE_M),
+                Limit("pitch", f"the pitch left the physical range (|pitch| > {MAX_PITCH_RAD:g} rad): check the "
+                      "vessel's pitch stability (zg_m, kyy_m, the cushion's pressure centre)", max_abs=MAX_PITCH_RAD))
 
     def unknowns(self):
         return (Unknown("heave_eq", 1.0, 0.0), Unknown("trim_eq", 1e-2, 0.0))
