@@ -31,7 +31,8 @@ class _Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line, like every other error of the CLI."""
 
     def error(self, message: str):
-        self.exit(2, f"ses-sim: error: {self.prog.removeprefix('ses-sim ')}: {message} (see `{self.prog} --help`)\n")
+        where = self.prog.removeprefix("ses-sim").strip()
+        self.exit(2, f"ses-sim: error: {where + ': ' if where else ''}{message} (see `{self.prog} --help`)\n")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -124,7 +125,7 @@ def _sea(args, vessel, options):
 #: the range of every number ``ses-sim run`` takes (closed; out of it, or not finite, is refused)
 RUN_OPTION_RANGES = {
     "--duration": (1e-3, 1e6), "--dt": (1e-5, 0.1), "--log-rate": (1e-3, 1e4), "--ramp": (0.0, 1e4),
-    "--height": (1e-4, 30.0), "--period": (0.5, 60.0), "--hs": (1e-4, 20.0), "--tp": (1.0, 60.0),
+    "--height": (1e-4, 30.0), "--period": (0.1, 60.0), "--hs": (1e-4, 20.0), "--tp": (0.2, 60.0),
     "--gamma": (1.0, 20.0), "--seed": (0, 2**32 - 1), "--speed-kn": (0.0, 100.0),
     "--initial-heave": (-5.0, 5.0), "--initial-pitch": (-20.0, 20.0),
 }
@@ -146,8 +147,8 @@ def check_output(option: str, path: Path, kind: str, inputs=()) -> None:
     if path.is_dir():
         raise ConfigError(f"{option}: {path} is a folder: give a file name")
     for source in inputs:
-        if source is not None and Path(source).exists() and path.resolve() == Path(source).resolve():
-            raise ConfigError(f"{option}: {path} is an input of this command: give another file")
+        if source is not None and path.resolve() == Path(source).resolve():
+            raise ConfigError(f"{option}: {path} is an input or another output of this command: give another file")
     folder = path.parent
     if not folder.is_dir():
         raise ConfigError(f"{option}: folder {folder} does not exist")
@@ -156,6 +157,8 @@ def check_output(option: str, path: Path, kind: str, inputs=()) -> None:
     if path.exists():
         if not path.is_file():
             raise ConfigError(f"{option}: {path} is not a regular file: give a file name")
+        if not os.access(path, os.W_OK):
+            raise ConfigError(f"{option}: {path} is read-only: it stays as it is; give another file")
         with open(path, "rb") as f:
             head = f.read(8)
         if head and not head.startswith(FILE_MAGIC[kind]):
@@ -179,7 +182,10 @@ def _run_case(args):
     vessel = load_vessel(args.vessel)
     for option, (lo, hi) in RUN_OPTION_RANGES.items():
         value = getattr(args, option.removeprefix("--").replace("-", "_"))
-        if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+        if value is None:
+            continue
+        finite = isinstance(value, int) or math.isfinite(value)  # a huge int is no float
+        if not (finite and lo <= value <= hi):
             raise ConfigError(f"{option}: {value!r} is outside its range [{lo:g}, {hi:g}]: give a value in it")
     if args.speed_kn is not None:
         vessel = with_value(vessel, "operation.speed_kn", float(args.speed_kn), "--speed-kn")
@@ -207,14 +213,19 @@ def _cmd_run(args) -> int:
     vessel, sea, options = _run_case(args)
     out = args.out if args.out is not None else Path(f"{vessel.name}.mcap")
     check_output("--out", out, "run log (MCAP)", inputs=(vessel.source_path, vessel.hydro_path(), args.from_log))
-    equilibrium = equilibrium_of(vessel)
-    live = None
+    mode = None
     if args.rerun is not None:
-        from .replay import LiveRerun, default_mode
+        from .replay import default_mode
 
         mode = default_mode() if args.rerun == "auto" else args.rerun
         if mode == "save":
-            check_output("--rerun save", out.with_suffix(".rrd"), "Rerun recording (.rrd)", inputs=(out,))
+            check_output("--rerun save", out.with_suffix(".rrd"), "Rerun recording (.rrd)",
+                         inputs=(out, vessel.source_path, vessel.hydro_path(), args.from_log))
+    equilibrium = equilibrium_of(vessel)
+    live = None
+    if mode is not None:
+        from .replay import LiveRerun
+
         live = LiveRerun(vessel, equilibrium, sea, options.ramp_s,
                          save_path=out.with_suffix(".rrd") if mode == "save" else None)
     try:
@@ -278,7 +289,7 @@ def _cmd_show(args) -> int:
 
 
 def _cmd_hydro(args) -> int:
-    from .config import load_vessel
+    from .config import is_builtin, load_vessel
     from .errors import ConfigError
     from .hull import build_hull_hydrodynamics
 
@@ -289,6 +300,10 @@ def _cmd_hydro(args) -> int:
             raise ConfigError("hydro build: the BEM needs Capytaine, which is not installed: "
                               "pip install \"ses-sim[bem]\", or \".[bem]\" in a source tree (running a vessel with a hydro file does not need it)") from None
         vessel = load_vessel(args.vessel)
+        if args.out is None and vessel.source_path is not None and is_builtin(vessel.source_path):
+            raise ConfigError(f"hydro build {args.vessel}: the built-in vessel's hydro file ships with the package "
+                              "and is not rebuilt in place: give --out FILE.nc (and point hydro.file of a copy of "
+                              "the vessel file at it)")
         target = args.out if args.out is not None else vessel.hydro_path()
         if target is not None:  # checked before the minutes of BEM
             check_output("--out", Path(target), "hydro file (NetCDF)", inputs=(vessel.source_path,))
@@ -299,11 +314,11 @@ def _cmd_hydro(args) -> int:
         from .errors import HydroDataError
         from .hydro.inspection import inspect_hydro
 
-        for name in ("kernel_duration", "tolerance"):
-            if not getattr(args, name) > 0:
-                raise ConfigError(f"--{name.replace('_', '-')}: must be positive")
-        if args.speed_kn < 0:
-            raise ConfigError("--speed-kn: must be >= 0 (head seas; give a positive speed)")
+        for option, (lo, hi) in {"--kernel-duration": (0.5, 600.0), "--tolerance": (1e-4, 0.5),
+                                 "--speed-kn": (0.0, 100.0)}.items():
+            value = getattr(args, option.removeprefix("--").replace("-", "_"))
+            if not (math.isfinite(value) and lo <= value <= hi):
+                raise ConfigError(f"{option}: {value!r} is outside its range [{lo:g}, {hi:g}]: give a value in it")
         # by default in the working folder: the input may be inside the installed package
         png = args.png if args.png is not None else Path(args.file.stem + ".png")
         check_output("--png", png, "PNG figure", inputs=(args.file,))
@@ -338,7 +353,7 @@ def main(argv: list[str] | None = None) -> int:
         return commands[args.command](args)
     except BrokenPipeError:  # `ses-sim show ses35 | head`: the reader has all it wants
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+        return 1
     except (SesSimError, OSError) as err:
         if args.debug:
             import traceback

@@ -242,8 +242,8 @@ class Vessel(_Strict):
                 raise ValueError(f"{name}.edge_height_m: {seal.edge_height_m} m is below the keel ({-h.draft_m} m): "
                                  "a seal edge lies between the keel and the wet deck")
         s = self.stern_seal
-        if s.bag_volume_m3 <= s.cushion_volume_taken_m3:
-            raise ValueError(f"stern_seal.bag_volume_m3: {s.bag_volume_m3} m3 is not larger than the cushion volume "
+        if s.bag_volume_m3 < s.cushion_volume_taken_m3:
+            raise ValueError(f"stern_seal.bag_volume_m3: {s.bag_volume_m3} m3 is smaller than the cushion volume "
                              f"it takes ({s.cushion_volume_taken_m3} m3): the bag holds at least what it displaces")
         for i, valve in enumerate(self.ride_control.valves):
             if not c.x_aft_m < valve.x_m < c.x_fwd_m:
@@ -311,6 +311,11 @@ def with_value(vessel: Vessel, dotted: str, value, source: str) -> Vessel:
     except (KeyError, IndexError, ValueError, TypeError):
         raise ConfigError(f"{source}: {dotted} is not a value of the vessel config") from None
     return vessel_from_dict(data, source=source, source_path=vessel.source_path, source_text=vessel.source_text)
+
+
+def is_builtin(path: str | Path) -> bool:
+    """Whether a file belongs to the vessels shipped in the package (not to be written over)."""
+    return Path(path).resolve().parent == Path(str(resources.files("ses_sim.vessels"))).resolve()
 
 
 def builtin_vessels() -> list[str]:

@@ -398,6 +398,10 @@ class RunLogWriter:
         """Finish the log (last chunk, summary, footer); calling it again does nothing."""
         self._writer.close()
 
+    def abort(self) -> None:
+        """After a failure: keep an older log at the path as it was (:meth:`LogWriter.abort`)."""
+        self._writer.abort()
+
     def __enter__(self) -> RunLogWriter:
         return self
 

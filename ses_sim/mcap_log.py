@@ -688,6 +688,19 @@ class LogWriter:
         if self._writing != self._path:
             os.replace(self._writing, self._path)
 
+    def abort(self) -> None:
+        """Stop writing after a failure: an older log at the path stays as it was.
+
+        The partial file beside it is removed; a log written directly (to a new path)
+        is closed and kept, readable up to its last complete chunk.
+        """
+        if self._closed:
+            return
+        self._closed = True
+        self._file.close()
+        if self._writing != self._path:
+            os.unlink(self._writing)
+
     def _write_summary(self) -> None:
         summary_start = self._file.tell()
         statistics = Statistics(
@@ -809,7 +822,9 @@ def read_log(
     path : str or os.PathLike
         MCAP file written by :class:`LogWriter`. A file without summary or footer
         (run killed, or file cut) is read up to its last complete chunk, with a
-        ``RuntimeWarning``.
+        ``RuntimeWarning``; a chunk that is corrupt (it does not decompress, or its
+        CRC does not match) is skipped with a ``RuntimeWarning`` naming the time span
+        it held, and the others are read.
     groups : sequence of str, optional
         Groups to read (Float64MultiArray and frame groups), in this order. By
         default every Float64MultiArray group, in the order they were registered,

@@ -76,6 +76,8 @@ class RunOptions:
         """(number of steps, steps per logged sample), checked (``ValueError`` names what is wrong)."""
         if not (math.isfinite(self.duration_s) and math.isfinite(self.dt_s) and self.dt_s > 0):
             raise ValueError(f"duration_s {self.duration_s} and dt_s {self.dt_s} must be finite, dt_s positive")
+        if not (math.isfinite(self.log_rate_hz) and self.log_rate_hz > 0):
+            raise ValueError(f"log_rate_hz {self.log_rate_hz} must be finite and positive")
         if self.duration_s / self.dt_s > MAX_STEPS:
             raise ValueError(f"duration_s / dt_s = {self.duration_s / self.dt_s:.3g} steps is more than {MAX_STEPS:.0e}: "
                              "shorten the run or lengthen the step")
@@ -268,6 +270,11 @@ def simulate(
                 bar.update(min(steps * dt, bar.total - bar.n))  # float sums must not pass the total
     except KeyboardInterrupt:
         stopped = True
+    except BaseException:
+        # a failure (not the run's own stop): an older log at the path is kept as it was
+        if writer is not None:
+            writer.abort()
+        raise
     finally:
         if bar is not None:
             bar.close()
@@ -353,14 +360,17 @@ def check_static_stability(model, equilibrium: Equilibrium) -> None:
     cushion on no hulls, passes).
     """
     k = static_stiffness(model, equilibrium.state())
-    values, vectors = np.linalg.eigh(0.5 * (k + k.T))
-    if values[0] < -1e-6 * max(abs(values[-1]), 1.0):
-        mode = "pitch" if abs(vectors[1, 0]) > abs(vectors[0, 0]) else "heave"
+    values = np.linalg.eigvals(k).real  # static divergence: an eigenvalue of K with negative real part
+    if values.min() < -1e-6 * max(np.abs(values).max(), 1.0):
+        mode = "pitch" if k[1, 1] <= 0.0 or k[0, 0] > 0.0 else "heave"
+        munk = float(model.param("radiation.c_inf")[3])
+        gravity = -float(model.param("rigid_body.mg_zg"))
+        fix = ("lower the speed: the hulls' speed terms (the Munk moment) outweigh the waterplane"
+               if munk < gravity else "lower mass.zg_m, or give the hulls more waterplane")
         raise ConfigError(
-            f"{model.vessel.name}: statically unstable in {mode} at rest (stiffness {values[0]:.3g} "
-            f"{'N m/rad' if mode == 'pitch' else 'N/m'}; pitch C55 = {k[1, 1]:.3g} N m/rad with gravity "
-            f"-m g z_G = {-model.param('rigid_body.mg_zg'):.3g} N m and the hull's speed terms): lower mass.zg_m, "
-            "or give the hulls more waterplane")
+            f"{model.vessel.name}: statically unstable in {mode} at rest (pitch stiffness C55 = {k[1, 1]:.3g} "
+            f"N m/rad, of which gravity -m g z_G = {gravity:.3g} N m and the hull's speed terms C∞,55 = "
+            f"{munk:.3g} N m at {model.vessel.operation.speed_kn:g} kn): {fix}")
 
 
 def _progress(options: RunOptions, name: str):

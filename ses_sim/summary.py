@@ -141,7 +141,8 @@ def summary_table(result) -> str:
                      f"at the stern seal {stat('keel_immersion_aft', 'share_nonpositive'):.1%} of the time")
     lines.append(f"  {'wet-deck clearance':26s} least {stat('wet_deck_clearance', 'min'):.3g} m")
     requested = result.sea.parameters.get("hs_m")
-    if requested is not None:
+    # a statistic of a sea wants a record of some peak periods
+    if requested is not None and t_end - after >= 5.0 * float(result.sea.parameters.get("tp_s", 0.0)):
         realised = 4.0 * stat("wave_cg", "rms")
         lines.append(f"  {'wave height Hs = 4σ':26s} {realised:.3g} m realised at the CG, {float(requested):.3g} m "
                      f"requested ({realised / float(requested) - 1.0:+.0%})")

@@ -101,6 +101,8 @@ CLI = {  # name: (options of `run`, words the message must hold)
     "gamma zero": (["--gamma", "0"], ["--gamma"]),
     "tp tiny": (["--tp", "0.1"], ["--tp"]),
     "seed negative": (["--seed", "-1"], ["--seed"]),
+    "seed enormous": (["--seed", "1" + "0" * 400], ["--seed"]),
+    "out and rerun recording the same file": (["--out", "same.rrd", "--rerun", "save"], ["--rerun save", "same.rrd"]),
     "dt tiny": (["--dt", "1e-7"], ["--dt"]),
     "dt huge": (["--dt", "5"], ["--dt"]),
     "ramp nan": (["--ramp", "nan"], ["--ramp"]),
@@ -124,6 +126,7 @@ def test_bad_run_option(case, work, capsys):
     assert main(["run", "v.toml", "--quiet", "--out", "x.mcap", *options]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert line.startswith("ses-sim: error: ") and all(w in line for w in words), line
+    assert not (work / "x.mcap").exists()
 
 
 def test_a_low_cut_can_be_accepted_and_the_summary_shows_what_was_realised(work, capsys):
@@ -154,6 +157,8 @@ FILES = {  # name: (command, words)
     "inspect a missing hydro file": (["hydro", "inspect", "nothere.nc"], ["nothere.nc"]),
     "inspect a hydro file without omega": (["hydro", "inspect", "renamed.nc"], ["renamed.nc", "'omega'"]),
     "inspect a file that is no NetCDF": (["hydro", "inspect", "junk.bin"], ["junk.bin"]),
+    "inspect with an endless kernel": (["hydro", "inspect", "ses35.hydro.nc", "--kernel-duration", "inf"], ["--kernel-duration"]),
+    "build over the shipped hydro file": (["hydro", "build", "ses35"], ["built-in", "--out"]),
     "out is the vessel file": (["run", "v.toml", "--out", "v.toml", "--duration", "1"], ["--out", "input"]),
     "out is the hydro file": (["run", "v.toml", "--out", "ses35.hydro.nc", "--duration", "1"], ["--out", "input"]),
     "out is another kind of file": (["run", "v.toml", "--out", "notes.txt", "--duration", "1"], ["--out", "not a run log"]),
@@ -197,8 +202,20 @@ def test_inspect_writes_its_figure_in_the_working_folder(work, capsys):
 
 
 def test_an_older_log_is_replaced_only_by_a_complete_one(work):
+    from ses_sim import load_vessel, waves
+    from ses_sim.run import RunOptions, simulate
+
     log = _ok_log(work)
     old = (work / log).read_bytes()
-    assert main(["run", "v.toml", "--duration", "2", "--quiet", "--out", log]) == 0
+
+    def failing_viewer(time_s, rows):
+        raise RuntimeError("the viewer went away")
+
+    with pytest.raises(RuntimeError, match="viewer"):  # a run that fails half-way ...
+        simulate(load_vessel("ses35"), waves.regular(0.3, 4.0), RunOptions(duration_s=30.0, progress=False),
+                 log_path=work / log, on_block=failing_viewer)
+    assert (work / log).read_bytes() == old  # ... leaves the older log as it was
+    assert not list(work.glob(".*partial"))
+    assert main(["run", "v.toml", "--duration", "2", "--quiet", "--out", log]) == 0  # a complete one replaces it
     assert (work / log).read_bytes() != old
     assert not list(work.glob(".*partial"))

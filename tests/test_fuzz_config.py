@@ -65,7 +65,8 @@ def _set(data, path, op):
     node[path[-1]] = value if kind == "set" else node[path[-1]] * value
 
 
-@settings(max_examples=FUZZ_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(edits=edits, opts=options)
 def test_any_perturbation_runs_or_is_refused_cleanly(tmp_path, capsys, edits, opts):
     data = tomllib.loads(tomli_w.dumps(BASE))
@@ -84,3 +85,21 @@ def test_any_perturbation_runs_or_is_refused_cleanly(tmp_path, capsys, edits, op
         lines = err.splitlines()
         assert len(lines) == 1 and lines[0].startswith("ses-sim: error: "), (edits, opts, err)
         assert "Traceback" not in err and not re.search(r"\b\w+Error\b(?!:)", lines[0]), lines[0]
+
+
+# the cushion fills the clear space between the hulls exactly: a per mille more of it,
+# or of a hull, or less spacing, is rightly refused
+TIGHT_FIT = {("cushion", "beam_m"), ("hull", "beam_m"), ("hull", "spacing_m")}
+
+
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(path=st.sampled_from([p for p in PATHS if p not in TIGHT_FIT]), factor=st.sampled_from([0.999, 1.001]))
+def test_a_mild_change_still_runs(tmp_path, capsys, path, factor):
+    """The checks must not refuse the shipped vessel a per mille off: the refusals above are not blanket ones."""
+    data = tomllib.loads(tomli_w.dumps(BASE))
+    _set(data, path, ("scale", factor))
+    vessel = tmp_path / "mild.toml"
+    vessel.write_text(tomli_w.dumps(data))
+    code = main(["run", str(vessel), "--duration", "0.2", "--quiet", "--out", str(tmp_path / "mild.mcap")])
+    assert code == 0, (path, factor, capsys.readouterr().err)
+
