@@ -263,6 +263,12 @@ def attach_hydrodynamics(
         data = apply_forward_speed(hydro.data, speed) if speed > 0.0 else hydro.data
     except ValueError as err:
         raise HydroDataError(f"hydro.file: {hydro.source}: {str(err).splitlines()[0]}") from None
+    a_inf = _pairs(data["added_mass_inf"])
+    if not (np.all(np.isfinite(a_inf)) and a_inf[0, 0] > 0.0 and a_inf[1, 1] > 0.0):
+        # a body in water always adds mass: a negative or missing A∞ is a bad solve or a sign slip
+        raise HydroDataError(f"hydro.file: {hydro.source}: A∞ is not physical (A33∞ = {a_inf[0, 0]:.3g} kg, "
+                             f"A55∞ = {a_inf[1, 1]:.3g} kg m²; both must be positive): rebuild it, or check the "
+                             "convention of the file it came from")
     zeros = np.zeros((n_dof, n_dof))
     b_inf = _pairs(data["damping_inf"]) if "damping_inf" in data else zeros
     c_inf = _pairs(data["stiffness_inf"]) if "stiffness_inf" in data else zeros
@@ -271,7 +277,7 @@ def attach_hydrodynamics(
         kernel = kernel_at_half_steps(hydro, dt_s, speed)
     elif memory:
         state_space = cached_fit(data, model.vessel.hydro.state_space_tolerance)
-    mass = rigid_body_mass_matrix(model.vessel) + _pairs(data["added_mass_inf"])
+    mass = rigid_body_mass_matrix(model.vessel) + a_inf
     packed = model.with_params({
         "rigid_body.minv": np.linalg.inv(mass).ravel(),
         "hydrostatics.stiffness": hydro.matrix("hydrostatic_stiffness").ravel(),

@@ -32,6 +32,11 @@ def work(tmp_path, monkeypatch):
     (tmp_path / "notes.txt").write_text("my notes\n")
     with xr.open_dataset(HYDRO) as ds:  # a NetCDF whose frequency coordinate has another name
         ds.rename({"omega": "frequency"}).to_netcdf(tmp_path / "renamed.nc")
+    from ses_sim.hydro.dataset import read_hydro, write_hydro
+
+    flipped = read_hydro(HYDRO)  # the same data with the sign of A∞ flipped
+    flipped["added_mass_inf"] = -flipped["added_mass_inf"]
+    write_hydro(flipped, tmp_path / "negative_ainf.nc")
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
@@ -76,6 +81,7 @@ CONFIG = {  # name: (text in ses35.toml, replacement, words the message must hol
     "bag smaller than what it takes": ("bag_volume_m3 = 17.0", "bag_volume_m3 = 7.0", ["stern_seal.bag_volume_m3", "8.0"]),
     "hydro file missing": ('file = "ses35.hydro.nc"', 'file = "nothere.nc"', ["hydro.file", "nothere.nc", "hydro build"]),
     "hydro file corrupt": ('file = "ses35.hydro.nc"', 'file = "junk.bin"', ["hydro.file", "junk.bin", "rebuild"]),
+    "hydro file with a negative added mass": ('file = "ses35.hydro.nc"', 'file = "negative_ainf.nc"', ["A∞ is not physical", "A33∞"]),
     "hydro file without omega": ('file = "ses35.hydro.nc"', 'file = "renamed.nc"', ["hydro.file", "'omega'"]),
 }
 
