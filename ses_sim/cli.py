@@ -231,6 +231,9 @@ def _cmd_run(args) -> int:
     try:
         result = simulate(vessel, sea, options, log_path=out, on_block=None if live is None else live.send,
                           equilibrium=equilibrium)
+    except OSError as err:  # a full disk, a folder gone: say where, and what is kept
+        raise ConfigError(f"--out: {out}: {err.strerror or err}: the log written so far is kept, readable up to "
+                          "its last complete chunk") from None
     finally:
         if live is not None:
             live.close()
@@ -360,7 +363,7 @@ def main(argv: list[str] | None = None) -> int:
 
             traceback.print_exc()
         if isinstance(err, OSError):  # a full disk, a folder gone, permissions: one line too
-            err = f"{err.filename or 'a file'}: {err.strerror or err}"
+            err = f"{err.filename or 'writing an output file'}: {err.strerror or err}"
         print(f"ses-sim: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -225,3 +225,27 @@ def test_an_older_log_is_replaced_only_by_a_complete_one(work):
     assert main(["run", "v.toml", "--duration", "2", "--quiet", "--out", log]) == 0  # a complete one replaces it
     assert (work / log).read_bytes() != old
     assert not list(work.glob(".*partial"))
+
+
+def test_a_full_disk_is_one_line_and_keeps_the_log(tmp_path, capsys):
+    """The disk fills up during a run: one line, exit 2, and the log so far stays readable."""
+    import subprocess
+    import warnings
+
+    from ses_sim.mcap_log import read_log
+
+    disk = tmp_path / "small_disk"
+    disk.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(disk)], capture_output=True).returncode:
+        pytest.skip("a 2 MB tmpfs cannot be mounted here (needs root): no full disk to run onto")
+    try:
+        out = disk / "run.mcap"  # a 300 s log is about 10 MB
+        assert main(["run", "--duration", "300", "--quiet", "--out", str(out)]) == 2
+        (line,) = capsys.readouterr().err.strip().splitlines()
+        assert "No space left on device" in line and str(out) in line and "kept" in line
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # incomplete: read to its last complete chunk
+            ds = read_log(out)
+        assert 10.0 < float(ds.time.values[-1]) < 300.0 and ds.heave.size == ds.time.size
+    finally:
+        subprocess.run(["umount", str(disk)], capture_output=True)
