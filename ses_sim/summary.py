@@ -140,12 +140,18 @@ def summary_table(result) -> str:
         lines.append(f"  {'keel out of the water':26s} at the bow seal {stat('keel_immersion_fwd', 'share_nonpositive'):.1%}, "
                      f"at the stern seal {stat('keel_immersion_aft', 'share_nonpositive'):.1%} of the time")
     lines.append(f"  {'wet-deck clearance':26s} least {stat('wet_deck_clearance', 'min'):.3g} m")
-    requested = result.sea.parameters.get("hs_m")
-    # a statistic of a sea wants a record of some peak periods
-    if requested is not None and t_end - after >= 5.0 * float(result.sea.parameters.get("tp_s", 0.0)):
-        realised = 4.0 * stat("wave_cg", "rms")
-        lines.append(f"  {'wave height Hs = 4σ':26s} {realised:.3g} m realised at the CG, {float(requested):.3g} m "
-                     f"requested ({realised / float(requested) - 1.0:+.0%})")
+    par = result.sea.parameters
+    if "spectrum" in par and "hs_m" in par:
+        from .waves import sea_statistics, spectrum_statistics
+
+        made = sea_statistics(result.sea)
+        asked = spectrum_statistics(par["spectrum"], float(par["hs_m"]), float(par["tp_s"]), float(par["gamma"]))
+        lines.append(f"  {'sea as made / asked':26s} Hs {made['hs_m']:.3g} / {asked['hs_m']:.3g} m "
+                     f"({made['hs_m'] / asked['hs_m'] - 1.0:+.0%}), Tz {made['tz_s']:.3g} / {asked['tz_s']:.3g} s "
+                     f"(the spectrum is cut where the step and the hydro data carry it)")
+        # and the record the run met: a statistic that wants some peak periods of it
+        if t_end - after >= 5.0 * float(par["tp_s"]):
+            lines.append(f"  {'wave height 4σ at the CG':26s} {4.0 * stat('wave_cg', 'rms'):.3g} m over the record")
     t = result.timings
     if t.get("integration", 0) > 0:
         lines.append(f"\n  integration {t['integration']:.2f} s wall for {t_end:g} s simulated "

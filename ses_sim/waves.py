@@ -388,6 +388,22 @@ def zero_crossing_period(omega: np.ndarray, density: np.ndarray) -> float:
     return 2.0 * math.pi * math.sqrt(m0 / m2)
 
 
+def sea_statistics(components: WaveComponents) -> dict[str, float]:
+    """Hs = 4√m0 [m] and Tz = 2π√(m0/m2) [s] of the components as made (absolute frequencies)."""
+    m0 = float(np.sum(components.amplitude**2) / 2.0)
+    m2 = float(np.sum(components.omega**2 * components.amplitude**2) / 2.0)
+    return {"hs_m": 4.0 * math.sqrt(m0), "tz_s": 2.0 * math.pi * math.sqrt(m0 / m2) if m2 > 0 else math.nan}
+
+
+def spectrum_statistics(spectrum: str, hs_m: float, tp_s: float, gamma: float = 3.3) -> dict[str, float]:
+    """Hs [m] and Tz [s] of the whole spectrum asked for (all frequencies)."""
+    s_of_w, _ = _spectrum_function(spectrum, hs_m, tp_s, gamma)
+    wp = 2.0 * math.pi / tp_s
+    m0, _ = integrate.quad(lambda w: float(s_of_w(w)), 0.0, np.inf, limit=200)
+    m2, _ = integrate.quad(lambda w: w * w * float(s_of_w(w)), 0.0, 100.0 * wp, limit=400)
+    return {"hs_m": 4.0 * math.sqrt(m0), "tz_s": 2.0 * math.pi * math.sqrt(m0 / m2)}
+
+
 # --------------------------------------------------------------------------
 # Irregular seas
 # --------------------------------------------------------------------------

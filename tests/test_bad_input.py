@@ -138,10 +138,17 @@ def test_bad_run_option(case, work, capsys):
 def test_a_low_cut_can_be_accepted_and_the_summary_shows_what_was_realised(work, capsys):
     assert main(["run", "v.toml", "--tp", "1.2", "--accept-spectrum-cut", "--duration", "60", "--quiet",
                  "--out", "x.mcap"]) == 0
-    line = next(l for l in capsys.readouterr().out.splitlines() if "Hs = 4σ" in l)
-    realised = float(line.split()[5])
-    assert realised < 0.4 * 0.5  # far less than the 0.5 m asked for, and the table says so
-    assert "0.5 m requested" in line
+    from ses_sim import waves
+
+    out = capsys.readouterr().out
+    line = next(l for l in out.splitlines() if "sea as made / asked" in l)
+    made, asked = (float(x) for x in line.split("Hs ")[1].split(" m")[0].split(" / "))
+    # by hand: the spectrum's Hs is the one asked for, and the cut keeps the share of m0
+    # below the cut frequency, which the refusal reported as 9 %
+    assert asked == pytest.approx(0.5, rel=1e-3)
+    share = waves.energy_share_below("jonswap", 0.5, 1.2, 3.3, 4.60)
+    assert made == pytest.approx(asked * share**0.5, rel=0.05) and made < 0.4 * asked
+    assert "wave height 4σ at the CG" in out
 
 
 def test_ride_control_on_without_valves(work, capsys):
