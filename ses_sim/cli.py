@@ -122,11 +122,12 @@ def _sea(args, vessel, options):
                               accept_cut=args.accept_spectrum_cut)
 
 
-#: the range of every number ``ses-sim run`` takes (closed; out of it, or not finite, is refused)
+#: the range of every number ``ses-sim run`` takes (closed; out of it, or not finite, is refused);
+#: ``--speed-kn`` is checked by the config's own bound on ``operation.speed_kn`` (``with_value``)
 RUN_OPTION_RANGES = {
     "--duration": (1e-3, 1e6), "--dt": (1e-5, 0.1), "--log-rate": (1e-3, 1e4), "--ramp": (0.0, 1e4),
     "--height": (1e-4, 30.0), "--period": (0.1, 60.0), "--hs": (1e-4, 20.0), "--tp": (0.2, 60.0),
-    "--gamma": (1.0, 20.0), "--seed": (0, 2**32 - 1), "--speed-kn": (0.0, 100.0),
+    "--gamma": (1.0, 20.0), "--seed": (0, 2**32 - 1),
     "--initial-heave": (-5.0, 5.0), "--initial-pitch": (-20.0, 20.0),
 }
 #: the first bytes of each kind of file a command writes
