@@ -53,8 +53,10 @@ and realizes it by the Eigensystem Realization Algorithm (Kung's Hankel
 SVD); its residues get the same Re K ≥ 0 constraint. It is a cross-check,
 not the default. On zero-speed ses35 at a 2 % tolerance both methods choose
 orders 7 (heave) and 6 (pitch), with errors B 1.6 %/1.8 %, A 0.4 %/1.1 % (FDI)
-against B 1.5 %/1.8 %, A 0.6 %/1.8 % (ERA); the run's default 1 % tolerance
-takes orders 10 and 13 (23 states), and 16 states at 50 kn. ERA is the worse on the worst pair,
+against B 1.5 %/1.8 %, A 0.6 %/1.8 % (ERA); a 1 % tolerance takes orders 10
+and 13 (23 states), and 16 states at 50 kn; the run's default 0.5 % takes 28
+states at 0 kn and 21 at 50 kn (the tolerance that keeps the time-domain RAOs
+within 0.5 % of the linear model's, tests/test_linear_model.py). ERA is the worse on the worst pair,
 because a Hankel fit of K(t) weights neither the added-mass error nor
 K(0) = 0, and it reproduces the window taper and the Ogilvie misfit of the
 kernel. It is also ~3× slower (the kernel transform), and it cannot take
@@ -114,7 +116,7 @@ it is not carried into the speed terms (the whole model is checked anyway).
 Use in the integrator
 ---------------------
 :meth:`RadiationStateSpace.block` gives plain float64 arrays (block
-diagonal A_r; n_s = 13 for ses35, 16 at 50 kn) to append x to the RK4 state vector:
+diagonal A_r; n_s = 21 for ses35 at 50 kn and the default tolerance, 28 at 0 kn) to append x to the RK4 state vector:
 every stage evaluates ẋ = A_r x + B_r η̇ and F_mem = C_r x + D_r η̇ with the
 stage's own η̇, so the memory is never frozen across stages. At forward
 speed the B∞ η̇ and C∞ η terms stay in the equation of motion; only

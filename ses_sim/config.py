@@ -85,7 +85,7 @@ class Hydro(_Strict):
     radiation: Literal["state-space", "convolution"] = Field(
         "state-space", description="radiation memory: a fitted state-space model (fast) or direct convolution")
     state_space_tolerance: Annotated[float, Field(gt=0, lt=0.5)] = Field(
-        0.01, description="largest error of the fitted A(ω), B(ω), as a fraction of each pair's peak")
+        0.005, description="largest error of the fitted A(ω), B(ω), as a fraction of each pair's peak")
     kernel_duration_s: Annotated[float, Field(gt=0, le=600.0)] = 20.0
     panel_size_m: Annotated[float, Field(gt=0, le=10.0)] = 0.25
     omega_min_rad_s: Annotated[float, Field(gt=0, le=100.0)] = 0.1

@@ -35,6 +35,8 @@ DOFS = ("Heave", "Pitch")
 #: how far the hydro file's draft and trim may differ from the solved equilibrium
 DRAFT_TOLERANCE_M = 0.01
 TRIM_TOLERANCE_RAD = np.radians(0.05)
+#: highest order of each pair's state-space radiation fit
+FIT_MAX_ORDER = 32
 
 
 @dataclass(frozen=True)
@@ -172,7 +174,7 @@ def radiation_system_matrix(data: xr.Dataset, tolerance: float) -> np.ndarray:
     from .hydro.state_space import fit_radiation
 
     try:
-        fit = fit_radiation(data, dofs=DOFS, tolerance=tolerance)
+        fit = fit_radiation(data, dofs=DOFS, tolerance=tolerance, max_order=FIT_MAX_ORDER)
     except ValueError as err:
         raise HydroDataError(f"hydro.state_space_tolerance: {str(err).splitlines()[0]} "
                              "(loosen the tolerance or use hydro.radiation = \"convolution\")") from None
@@ -202,7 +204,7 @@ def cached_fit(data: xr.Dataset, tolerance: float) -> np.ndarray:
     that differ in the sea (or in anything else the fit does not see) pay no fit,
     while changed data or a changed fitter is fitted afresh. Each caller gets a copy.
     """
-    h = hashlib.sha256(repr(float(tolerance)).encode())
+    h = hashlib.sha256(repr((float(tolerance), FIT_MAX_ORDER)).encode())
     for name in ("omega", "added_mass", "radiation_damping", "added_mass_inf", "damping_inf", "stiffness_inf"):
         if name in data.variables:
             h.update(name.encode())
@@ -238,6 +240,22 @@ def _module_source(relative: str) -> bytes:
     return Path(importlib.import_module(relative, __package__).__file__).read_bytes()
 
 
+def speed_corrected(hydro: HullHydrodynamics, speed_m_s: float) -> xr.Dataset:
+    """The hull data at forward speed: A(ω_e; U), B(ω_e; U), B∞(U), C∞(U) and X(ω; U) (STF terms).
+
+    The zero-speed data themselves at ``speed_m_s == 0``
+    (:func:`ses_sim.hydro.forward_speed.apply_forward_speed`).
+    """
+    from .hydro.forward_speed import apply_forward_speed
+
+    if speed_m_s <= 0.0:
+        return hydro.data
+    try:
+        return apply_forward_speed(hydro.data, speed_m_s)
+    except ValueError as err:
+        raise HydroDataError(f"hydro.file: {hydro.source}: {str(err).splitlines()[0]}") from None
+
+
 def attach_hydrodynamics(
     model: CraftModel, hydro: HullHydrodynamics | None, sea: WaveComponents, dt_s: float, memory: bool = True
 ) -> tuple[CraftModel, np.ndarray, np.ndarray, np.ndarray | None]:
@@ -251,18 +269,13 @@ def attach_hydrodynamics(
     is empty. With ``hydro`` None (hull hydrodynamics switched off) the hull adds
     nothing.
     """
-    from .hydro.forward_speed import apply_forward_speed
-
     n_dof = len(DOFS)
     no_kernel = np.zeros((1, n_dof, n_dof))
     no_state_space = np.zeros((n_dof, n_dof))
     if hydro is None:
         return model, no_kernel, no_state_space, None
     speed = model.vessel.speed_m_s
-    try:
-        data = apply_forward_speed(hydro.data, speed) if speed > 0.0 else hydro.data
-    except ValueError as err:
-        raise HydroDataError(f"hydro.file: {hydro.source}: {str(err).splitlines()[0]}") from None
+    data = speed_corrected(hydro, speed)
     a_inf = _pairs(data["added_mass_inf"])
     if not (np.all(np.isfinite(a_inf)) and a_inf[0, 0] > 0.0 and a_inf[1, 1] > 0.0):
         # a body in water always adds mass: a negative or missing A∞ is a bad solve or a sign slip

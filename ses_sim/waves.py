@@ -742,7 +742,7 @@ def _phasor_sums(omega_e: np.ndarray, amplitude: np.ndarray, phase: np.ndarray,
                 out[i + 1, c0 + 5] = b5
 
 
-def _column_coefficients(components: WaveComponents, terms, excitation: np.ndarray | None) -> np.ndarray:
+def column_coefficients(components: WaveComponents, terms, excitation: np.ndarray | None) -> np.ndarray:
     """Complex C[column, j] such that the un-ramped column is Re Σ_j z_j C[column, j].
 
     ``terms`` are :class:`ses_sim.subsystem.WaveTerm`; the rows are padded with zeros
@@ -818,7 +818,7 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
     h = 0.5 * dt_s
     n_time = 2 * n_steps + 1
     time = np.arange(2 * first_step, 2 * first_step + n_time) * h
-    coef = _column_coefficients(components, terms, excitation)
+    coef = column_coefficients(components, terms, excitation)
     columns = np.zeros((n_time, coef.shape[0]))
     if components.n_components:
         omega_e = encounter_frequency(components, speed_m_s)

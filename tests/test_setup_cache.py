@@ -65,7 +65,7 @@ def test_cache_keys_see_what_changes_the_setup(empty_caches):
     vessel = load_vessel("ses35")
     simulate(vessel, waves.regular(0.3, 4.5), OPTIONS)
     slower = vessel.model_copy(update={"operation": vessel.operation.model_copy(update={"speed_kn": 30.0})})
-    tighter = vessel.model_copy(update={"hydro": vessel.hydro.model_copy(update={"state_space_tolerance": 0.005})})
+    tighter = vessel.model_copy(update={"hydro": vessel.hydro.model_copy(update={"state_space_tolerance": 0.01})})
     heavier = vessel.model_copy(update={"mass": vessel.mass.model_copy(update={"mass_kg": 140500.0})})
     for v in (slower, tighter, heavier):
         simulate(v, waves.regular(0.3, 4.5), OPTIONS)

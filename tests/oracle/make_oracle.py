@@ -36,7 +36,8 @@ def case_vessel(speed_kn: float, radiation: str):
     v = load_vessel("ses35")
     return v.model_copy(update={
         "operation": v.operation.model_copy(update={"speed_kn": speed_kn}),
-        "hydro": v.hydro.model_copy(update={"radiation": radiation}),
+        # the reference was made at the then default fit tolerance
+        "hydro": v.hydro.model_copy(update={"radiation": radiation, "state_space_tolerance": 0.01}),
     })
 
 

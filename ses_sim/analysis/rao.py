@@ -1,0 +1,230 @@
+"""RAO sets from regular head-wave time-domain runs (docs/model.md, RAO analysis).
+
+Each case is one regular wave of frequency ω and steepness kA. It runs until it has
+settled, then every channel is fitted over whole encounter periods
+(:func:`ses_sim.analysis.harmonics.harmonic_fit`): the first harmonic per unit wave
+amplitude, the mean, the peak-to-peak level and the higher-harmonic content. The
+last two windows are compared: a case whose first harmonics still change is
+flagged ``settled = False``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+import xarray as xr
+
+from ..cases import CaseFailure, run_cases
+from ..config import Vessel
+from ..equilibrium import equilibrium_of
+from ..errors import ConfigError
+from ..hull import load_hull_hydrodynamics, read_hull_data
+from ..run import COMPLETED, RunOptions, check_sea, simulate
+from ..hydro.encounter import encounter_frequency as encounter_frequency_of
+from ..waves import encounter_frequency, regular, wavenumber
+from .complex_values import split_complex
+from .harmonics import harmonic_fit, whole_periods
+
+LOG = logging.getLogger(__name__)
+
+#: the channels whose first harmonics must agree between the two windows of a settled case
+SETTLE_CHANNELS = ("heave", "pitch", "p_cushion")
+#: the seal gaps whose closed share is reported
+SEAL_GAPS = {"bow": "gap_bow", "stern": "gap_stern"}
+
+
+@dataclass(frozen=True)
+class RaoOptions:
+    """How each regular-wave case runs and is analysed.
+
+    Attributes
+    ----------
+    settle_s : simulated time before the first analysis window [s] (after the ramp).
+    window_periods : encounter periods in each of the two analysis windows (at least
+        ``min_window_s`` long: more periods at high frequency).
+    min_window_s : shortest window [s].
+    n_harmonics : harmonics fitted (1 the fundamental; the rest give the higher content).
+    settle_tolerance : the two windows' first harmonics of ``SETTLE_CHANNELS`` may differ
+        by this share of the larger before the case counts as not settled.
+    dt_s, ramp_s, log_rate_hz : the runs' time step, wave ramp and sample rate.
+    radiation_memory : as :class:`ses_sim.run.RunOptions`.
+    """
+
+    settle_s: float = 60.0
+    window_periods: int = 10
+    min_window_s: float = 20.0
+    n_harmonics: int = 4
+    settle_tolerance: float = 0.005
+    dt_s: float = 0.005
+    ramp_s: float = 10.0
+    log_rate_hz: float = 200.0
+    radiation_memory: bool = True
+
+    def window_s(self, omega_e: float) -> float:
+        """Length of one analysis window [s]: whole encounter periods."""
+        period = 2.0 * math.pi / omega_e
+        return max(self.window_periods, math.ceil(self.min_window_s / period)) * period
+
+
+@dataclass(frozen=True)
+class RaoCase:
+    """One regular-wave run of an RAO set."""
+
+    vessel: Vessel
+    omega: float
+    steepness: float
+    options: RaoOptions
+
+
+def case_result(case: RaoCase) -> dict:
+    """Run one case and analyse it (module-level: it runs in the worker processes)."""
+    vessel, opt = case.vessel, case.options
+    g = vessel.environment.g_m_s2
+    k = float(wavenumber(case.omega, g))
+    amplitude = case.steepness / k
+    sea = regular(2.0 * amplitude, 2.0 * math.pi / case.omega, g=g)
+    omega_e = float(encounter_frequency(sea, vessel.speed_m_s)[0])
+    window = opt.window_s(omega_e)
+    duration = opt.ramp_s + opt.settle_s + 2.0 * window
+    run_options = RunOptions(duration_s=duration, dt_s=opt.dt_s, log_rate_hz=opt.log_rate_hz, ramp_s=opt.ramp_s,
+                             radiation_memory=opt.radiation_memory, progress=False)
+    result = simulate(vessel, sea, run_options)
+    out = {"status": result.status, "message": result.message, "amplitude": amplitude, "omega_e": omega_e}
+    if result.status != COMPLETED:
+        return out
+    tr = result.traces
+    t = tr.time.values
+    t_end = t[-1] + 0.5 / opt.log_rate_hz
+    n_periods = int(round(window * omega_e / (2.0 * math.pi)))
+    last = whole_periods(t, omega_e, t_end, n_periods)
+    before = whole_periods(t, omega_e, t_end - window, n_periods)
+    change = 0.0
+    for name in tr.data_vars:
+        x = tr[name].values
+        fit = harmonic_fit(t[last], x[last], omega_e, opt.n_harmonics)
+        out[name] = (fit.first / amplitude, fit.mean, fit.peak_to_peak, fit.higher_share)
+        if name in SETTLE_CHANNELS:
+            earlier = harmonic_fit(t[before], x[before], omega_e, opt.n_harmonics).first
+            scale = max(abs(fit.first), abs(earlier))
+            if scale > 0.0:
+                change = max(change, abs(fit.first - earlier) / scale)
+    out["settle_change"] = change
+    for seal, gap in SEAL_GAPS.items():
+        if gap in tr:
+            out[f"closed_share_{seal}"] = float(np.mean(tr[gap].values[last] <= 0.0))
+    return out
+
+
+def default_frequencies(vessel: Vessel, n: int = 30, omega_e_min: float = 0.3) -> np.ndarray:
+    """``n`` wave frequencies [rad/s] whose encounter frequencies span ``omega_e_min`` to the BEM data's top."""
+    g, u = vessel.environment.g_m_s2, vessel.speed_m_s
+    top = float(read_hull_data(vessel)[0].omega.max()) if vessel.hydro.enabled else 10.0
+    lo, hi = (max(omega_e_min, 1e-3), top)
+    omega_e = np.linspace(lo, hi, n)
+    return wave_frequency_of(omega_e, u, g)
+
+
+def wave_frequency_of(omega_e: np.ndarray, speed_m_s: float, g: float) -> np.ndarray:
+    """Wave frequency [rad/s] met at encounter frequency ``omega_e`` in head seas (deep water)."""
+    omega_e = np.asarray(omega_e, dtype=float)
+    if speed_m_s == 0.0:
+        return omega_e
+    a = speed_m_s / g
+    return (-1.0 + np.sqrt(1.0 + 4.0 * a * omega_e)) / (2.0 * a)
+
+
+def rao_set(vessel: Vessel, omega: np.ndarray, steepness: np.ndarray, options: RaoOptions = RaoOptions(),
+            workers: int | None = None, progress: bool = True) -> xr.Dataset:
+    """Time-domain RAOs over wave frequencies ``omega`` [rad/s] and steepnesses kA.
+
+    Cases run in parallel (:func:`ses_sim.cases.run_cases`). A case that diverges or
+    fails keeps NaN values, its ``status`` and its ``message``.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dims ``omega``, ``steepness`` and ``complex`` (``re``, ``im``). For each channel
+        ``C``: ``C`` the first harmonic per metre of wave amplitude (phase against the
+        crest at the CG), ``C_mean``, ``C_peak_to_peak`` and ``C_higher`` (the higher
+        harmonics' amplitude against the first). Also ``amplitude`` [m], ``settled``,
+        ``settle_change``, ``closed_share_bow``/``_stern``, ``status`` and ``message``.
+    """
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    steepness = np.atleast_1d(np.asarray(steepness, dtype=float))
+    if not (omega.size and np.all(np.isfinite(omega)) and np.all(omega > 0.0)):
+        raise ConfigError("rao: the wave frequencies must be finite and positive")
+    if not (steepness.size and np.all(np.isfinite(steepness)) and np.all(steepness > 0.0)):
+        raise ConfigError("rao: the steepnesses kA must be finite and positive")
+    equilibrium = equilibrium_of(vessel)
+    hydro = load_hull_hydrodynamics(vessel, equilibrium) if vessel.hydro.enabled else None
+    g = vessel.environment.g_m_s2
+    for w in (omega.min(), omega.max()):
+        for ka in (steepness.min(), steepness.max()):
+            check_sea(regular(2.0 * ka / float(wavenumber(w, g)), 2.0 * math.pi / w, g=g), vessel.speed_m_s,
+                      options.dt_s, hydro)
+    cases = [RaoCase(vessel, float(w), float(ka), options) for w in omega for ka in steepness]
+
+    def warm() -> None:
+        # compile and fit once here: forked workers inherit both
+        simulate(vessel, regular(0.0, 2.0 * math.pi / omega[0], g=g),
+                 RunOptions(duration_s=options.dt_s, dt_s=options.dt_s, log_rate_hz=1.0 / options.dt_s,
+                            radiation_memory=options.radiation_memory, progress=False, ramp_s=0.0),
+                 hydro=hydro, equilibrium=equilibrium)
+
+    results = run_cases(case_result, cases, workers=workers, progress=progress,
+                        description=f"{vessel.name} RAO", warm=warm)
+    return _dataset(vessel, omega, steepness, options, results, equilibrium.model.layout.channels)
+
+
+def _dataset(vessel, omega, steepness, options, results, channels) -> xr.Dataset:
+    shape = (omega.size, steepness.size)
+    dims = ("omega", "steepness")
+
+    def grid(fill, dtype=float):
+        return np.full(shape, fill, dtype=dtype)
+
+    first = {ch.name: grid(np.nan + 0j, complex) for ch in channels}
+    mean = {ch.name: grid(np.nan) for ch in channels}
+    p2p = {ch.name: grid(np.nan) for ch in channels}
+    higher = {ch.name: grid(np.nan) for ch in channels}
+    scalars = {n: grid(np.nan) for n in ("amplitude", "settle_change", *(f"closed_share_{s}" for s in SEAL_GAPS))}
+    status = grid("", object)
+    message = grid("", object)
+    omega_e = encounter_frequency_of(omega, vessel.speed_m_s, vessel.environment.g_m_s2)
+    for index, res in enumerate(results):
+        i, j = divmod(index, steepness.size)
+        if isinstance(res, CaseFailure):
+            status[i, j], message[i, j] = "failed", res.message
+            continue
+        status[i, j], message[i, j] = res["status"], res["message"]
+        for name in scalars:
+            if name in res:
+                scalars[name][i, j] = res[name]
+        for ch in channels:
+            if ch.name in res:
+                first[ch.name][i, j], mean[ch.name][i, j], p2p[ch.name][i, j], higher[ch.name][i, j] = res[ch.name]
+    data = {}
+    for ch in channels:
+        n = ch.name
+        data[n] = (dims, first[n], {"units": f"{ch.units}/m", "long_name": f"first harmonic of {ch.description} "
+                                    "per unit wave amplitude"})
+        data[f"{n}_mean"] = (dims, mean[n], {"units": ch.units, "long_name": f"mean {ch.description}"})
+        data[f"{n}_peak_to_peak"] = (dims, p2p[n], {"units": ch.units, "long_name": f"peak-to-peak {ch.description}"})
+        data[f"{n}_higher"] = (dims, higher[n], {"units": "1", "long_name": "higher harmonics against the first"})
+    for name, values in scalars.items():
+        data[name] = (dims, values)
+    data["settled"] = (dims, scalars["settle_change"] <= options.settle_tolerance)
+    data["status"] = (dims, status.astype(str))
+    data["message"] = (dims, message.astype(str))
+    ds = xr.Dataset(data, coords={
+        "omega": ("omega", omega, {"units": "rad/s", "long_name": "wave frequency"}),
+        "omega_e": ("omega", omega_e, {"units": "rad/s", "long_name": "encounter frequency"}),
+        "steepness": ("steepness", steepness, {"units": "1", "long_name": "wave steepness kA"}),
+    })
+    ds["amplitude"].attrs.update(units="m", long_name="wave amplitude")
+    ds.attrs.update(vessel=vessel.name, speed_kn=float(vessel.operation.speed_kn), model="time domain",
+                    options=repr(replace(options)))
+    return split_complex(ds)

@@ -1,0 +1,86 @@
+"""The linear frequency-domain model against the time-domain runs, and the harmonic fit.
+
+The linear model linearises the time loop's own right-hand side and takes the hull's
+radiation from the BEM data at each encounter frequency; the time loop takes it from
+the state-space fit. At small amplitude the two must agree (issue 10's criterion:
+0.5 % of each channel's peak in magnitude, 1° in phase).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ses_sim.analysis.complex_values import merge_complex, split_complex
+from ses_sim.analysis.harmonics import harmonic_fit
+from ses_sim.analysis.linear import linear_rao
+from ses_sim.analysis.rao import RaoOptions, rao_set, wave_frequency_of
+from ses_sim.config import load_vessel, with_value
+from ses_sim.hull import read_hull_data
+
+CHANNELS = ("heave", "pitch", "p_cushion")
+#: wave steepness of the small-amplitude runs: the cushion pressure moves by well under 5 % of its mean
+SMALL_KA = 0.0005
+
+
+def test_harmonic_fit_recovers_harmonics_and_drift_exactly():
+    omega = 1.7
+    t = np.arange(0.0, 10 * 2 * math.pi / omega, 0.01)
+    c1, c2, c3 = 0.8 * np.exp(0.4j), 0.15 * np.exp(-2.0j), 0.05 * np.exp(1.1j)
+    x = (3.0 + 0.02 * (t - 0.5 * (t[0] + t[-1])) + np.real(c1 * np.exp(1j * omega * t))
+         + np.real(c2 * np.exp(2j * omega * t)) + np.real(c3 * np.exp(3j * omega * t)))
+    fit = harmonic_fit(t, x, omega, n_harmonics=3)
+    assert abs(fit.first - c1) < 1e-10
+    assert np.max(np.abs(fit.harmonics - [c1, c2, c3])) < 1e-10
+    assert abs(fit.mean - 3.0) < 1e-10 and abs(fit.drift - 0.02) < 1e-10
+    assert fit.higher_share == pytest.approx(math.hypot(abs(c2), abs(c3)) / abs(c1), rel=1e-9)
+    # without the drift term the trend leaks into the first harmonic
+    assert abs(harmonic_fit(t, x, omega, n_harmonics=3, drift=False).first - c1) > 1e-3
+
+
+def test_complex_values_round_trip_as_capytaine_stores_them():
+    import xarray as xr
+
+    ds = xr.Dataset({"x": ("omega", np.array([1 + 2j, -3j]), {"units": "m/m"})}, coords={"omega": [1.0, 2.0]})
+    split = split_complex(ds)
+    assert split.x.dims == ("complex", "omega") and list(split.complex.values) == ["re", "im"]
+    assert not np.iscomplexobj(split.x.values)
+    back = merge_complex(split)
+    assert np.array_equal(back.x.values, ds.x.values) and back.x.attrs == {"units": "m/m"}
+
+
+def _pitch_resonance(vessel) -> float:
+    """Encounter frequency [rad/s] of the linear model's largest pitch response."""
+    top = float(read_hull_data(vessel)[0].omega.max())
+    we = np.linspace(0.2, top, 200)
+    lin = merge_complex(linear_rao(vessel, wave_frequency_of(we, vessel.speed_m_s, vessel.environment.g_m_s2)))
+    return float(we[np.argmax(np.abs(lin.pitch.values))])
+
+
+@pytest.mark.parametrize("speed_kn", [0.0, 50.0])
+def test_time_domain_raos_agree_with_the_linear_model(speed_kn):
+    vessel = with_value(load_vessel("ses35"), "operation.speed_kn", speed_kn, "test")
+    g = vessel.environment.g_m_s2
+    top = float(read_hull_data(vessel)[0].omega.max())
+    # 0.3 x the pitch resonance up to the BEM data's top (below 1.5 x the cushion resonance)
+    we = np.linspace(0.3 * _pitch_resonance(vessel), top, 14)
+    omega = wave_frequency_of(we, vessel.speed_m_s, g)
+    lin = merge_complex(linear_rao(vessel, omega))
+    td = merge_complex(rao_set(vessel, omega, [SMALL_KA], RaoOptions(), workers=2, progress=False)).isel(steepness=0)
+    assert (td.status == "completed").all() and td.settled.all()
+    # small amplitude as the criterion means it: gaps open, cushion pressure within 5 % of its mean
+    assert float(td.closed_share_bow.max()) == 0.0 and float(td.closed_share_stern.max()) == 0.0
+    excursion = np.abs(td.p_cushion.values) * td.amplitude.values / td.p_cushion_mean.values
+    assert excursion.max() <= 0.05
+    for name in CHANNELS:
+        a, b = lin[name].values, td[name].values
+        peak = np.abs(a).max()
+        magnitude_error = np.abs(np.abs(b) - np.abs(a)) / peak
+        assert magnitude_error.max() <= 0.005, (name, we[magnitude_error.argmax()], magnitude_error.max())
+        significant = np.abs(a) > 0.05 * peak  # a phase is defined where there is a response
+        phase_error = np.abs(np.degrees(np.angle(b[significant] / a[significant])))
+        assert phase_error.max() <= 1.0, (name, phase_error.max())
+    # the means of the linear model are the equilibrium's, which the runs keep at this amplitude
+    assert td.p_cushion_mean.values == pytest.approx(lin.p_cushion.attrs["mean"], rel=1e-3)
