@@ -22,6 +22,7 @@ Examples:
   ses-sim vessels                             list the built-in vessels
   ses-sim show ses35                          print the config and its static equilibrium
   ses-sim replay ses35.mcap                   replay a run in the Rerun viewer (--save out.rrd headless)
+  ses-sim rao ses35 --steepness 0.01 0.05     RAOs from regular-wave runs and the linear model (--linear: it alone)
   ses-sim hydro build ses35                   run the BEM (Capytaine) for the side hulls
   ses-sim hydro inspect ses35.hydro.nc        kernel quality report and a figure of A, B, K, the fit
 """
@@ -90,6 +91,29 @@ def _parser() -> argparse.ArgumentParser:
     mode.add_argument("--save", type=Path, metavar="OUT.rrd", help="write a .rrd file (headless)")
     mode.add_argument("--serve", action="store_true", help="serve the recording to viewers (gRPC and web)")
 
+    ra = sub.add_parser("rao", parents=[common], help="RAOs in regular head waves: time-domain runs and the linear model",
+                        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                        description="Run regular head waves over encounter frequencies and steepnesses kA, "
+                        "fit every channel's first harmonic over whole settled periods, and compare with the "
+                        "linear frequency-domain model of the same craft. Writes OUT.nc (time domain), "
+                        "OUT_linear.nc, OUT.csv and OUT.png.")
+    ra.add_argument("vessel", nargs="?", default="ses35", help="built-in vessel name or path to a vessel .toml")
+    ra.add_argument("--speed-kn", type=float, default=None, help="forward speed [kn] (default: the vessel's)")
+    ra.add_argument("--omega-e", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
+                    help="encounter-frequency range [rad/s] (default: 0.3 rad/s to the hydro data's top)")
+    ra.add_argument("--n-omega", type=int, default=30, help="number of frequencies")
+    ra.add_argument("--steepness", type=float, nargs="+", default=[0.01, 0.03, 0.05], metavar="KA",
+                    help="wave steepnesses kA of the time-domain runs")
+    ra.add_argument("--linear", action="store_true", help="the linear model only (no time-domain runs)")
+    ra.add_argument("--settle", type=float, default=60.0, help="simulated time each run settles before the analysis [s]")
+    ra.add_argument("--window-periods", type=int, default=10, help="encounter periods in each analysis window")
+    ra.add_argument("--dt", type=float, default=0.005, help="Runge-Kutta time step [s]")
+    ra.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    ra.add_argument("--ride-control", choices=["on", "off"], default=None,
+                    help="ride-control vent valves on, or off (held shut); default: as the vessel file says")
+    ra.add_argument("--out", type=Path, default=None, metavar="PREFIX", help="output prefix (default: VESSEL_rao)")
+    ra.add_argument("--quiet", action="store_true", help="no progress bar")
+
     sub.add_parser("vessels", parents=[common], help="list the built-in vessels")
     s = sub.add_parser("show", parents=[common], help="print a vessel's config and its solved static equilibrium")
     s.add_argument("vessel", help="built-in vessel name or path to a vessel .toml")
@@ -130,9 +154,13 @@ RUN_OPTION_RANGES = {
     "--gamma": (1.0, 20.0), "--seed": (0, 2**32 - 1),
     "--initial-heave": (-5.0, 5.0), "--initial-pitch": (-20.0, 20.0),
 }
+#: the ranges of the numbers ``ses-sim rao`` takes
+RAO_OPTION_RANGES = {"--n-omega": (1, 1000), "--settle": (0.0, 1e4), "--window-periods": (1, 1000),
+                     "--dt": (1e-5, 0.1), "--workers": (1, 1024)}
 #: the first bytes of each kind of file a command writes
 FILE_MAGIC = {"run log (MCAP)": (b"\x89MCAP0\r\n",), "Rerun recording (.rrd)": (b"RRF2",),
-              "PNG figure": (b"\x89PNG",), "hydro file (NetCDF)": (b"\x89HDF", b"CDF")}
+              "PNG figure": (b"\x89PNG",), "hydro file (NetCDF)": (b"\x89HDF", b"CDF"),
+              "results (NetCDF)": (b"\x89HDF", b"CDF"), "table (CSV)": (b"model,",)}
 
 
 def check_output(option: str, path: Path, kind: str, inputs=()) -> None:
@@ -167,11 +195,40 @@ def check_output(option: str, path: Path, kind: str, inputs=()) -> None:
                               "give another file or remove it")
 
 
+def check_ranges(args, ranges) -> None:
+    """Refuse an option outside its closed range, or not finite (:class:`ConfigError`)."""
+    from .errors import ConfigError
+
+    for option, (lo, hi) in ranges.items():
+        values = getattr(args, option.removeprefix("--").replace("-", "_"))
+        for value in values if isinstance(values, list) else [values]:
+            if value is None:
+                continue
+            finite = isinstance(value, int) or math.isfinite(value)  # a huge int is no float
+            if not (finite and lo <= value <= hi):
+                raise ConfigError(f"{option}: {value!r} is outside its range [{lo:g}, {hi:g}]: give a value in it")
+
+
+def _overridden(vessel, args):
+    """The vessel with the command line's ``--speed-kn`` and ``--ride-control``."""
+    from .config import with_value
+    from .errors import ConfigError
+
+    if args.speed_kn is not None:
+        vessel = with_value(vessel, "operation.speed_kn", float(args.speed_kn), "--speed-kn")
+    if args.ride_control is not None:
+        if args.ride_control == "on" and not vessel.ride_control.valves:
+            raise ConfigError(f"--ride-control on: {vessel.name} has no vent valves: add [[ride_control.valves]] "
+                              "to the vessel file")
+        vessel = with_value(vessel, "ride_control.enabled", args.ride_control == "on", "--ride-control")
+    return vessel
+
+
 def _run_case(args):
     """The vessel, sea and options of ``ses-sim run`` from its arguments (or from ``--from``)."""
     from dataclasses import replace
 
-    from .config import load_vessel, with_value
+    from .config import load_vessel
     from .errors import ConfigError
     from .run import RunOptions, case_from_log
 
@@ -181,20 +238,8 @@ def _run_case(args):
         vessel, sea, options = case_from_log(args.from_log)
         return vessel, sea, replace(options, progress=not args.quiet, keep_traces=False)
     vessel = load_vessel(args.vessel)
-    for option, (lo, hi) in RUN_OPTION_RANGES.items():
-        value = getattr(args, option.removeprefix("--").replace("-", "_"))
-        if value is None:
-            continue
-        finite = isinstance(value, int) or math.isfinite(value)  # a huge int is no float
-        if not (finite and lo <= value <= hi):
-            raise ConfigError(f"{option}: {value!r} is outside its range [{lo:g}, {hi:g}]: give a value in it")
-    if args.speed_kn is not None:
-        vessel = with_value(vessel, "operation.speed_kn", float(args.speed_kn), "--speed-kn")
-    if args.ride_control is not None:
-        if args.ride_control == "on" and not vessel.ride_control.valves:
-            raise ConfigError(f"--ride-control on: {vessel.name} has no vent valves: add [[ride_control.valves]] "
-                              "to the vessel file")
-        vessel = with_value(vessel, "ride_control.enabled", args.ride_control == "on", "--ride-control")
+    check_ranges(args, RUN_OPTION_RANGES)
+    vessel = _overridden(vessel, args)
     options = RunOptions(duration_s=args.duration, dt_s=args.dt, log_rate_hz=args.log_rate, ramp_s=args.ramp,
                          initial_heave_m=args.initial_heave, initial_pitch_rad=math.radians(args.initial_pitch),
                          radiation_memory=not args.no_memory, progress=not args.quiet, keep_traces=False)
@@ -248,6 +293,58 @@ def _cmd_run(args) -> int:
     print(f"log written: {out}")
     if live is not None and live.save_path is not None:
         print(f"rerun recording written: {live.save_path}")
+    return 0
+
+
+def _cmd_rao(args) -> int:
+    import numpy as np
+
+    from .analysis.complex_values import merge_complex
+    from .analysis.linear import linear_rao
+    from .analysis.plots import plot_raos, rao_table
+    from .analysis.rao import SETTLE_CHANNELS, RaoOptions, default_frequencies, rao_set, wave_frequency_of
+    from .config import load_vessel
+    from .errors import ConfigError
+
+    check_ranges(args, {**RAO_OPTION_RANGES, "--omega-e": (1e-3, 100.0), "--steepness": (1e-5, 0.44)})
+    vessel = _overridden(load_vessel(args.vessel), args)
+    prefix = args.out if args.out is not None else Path(f"{vessel.name}_rao")
+    suffix = "_linear" if args.linear else ""
+    paths = {"nc": Path(f"{prefix}.nc"), "linear": Path(f"{prefix}_linear.nc"),
+             "csv": Path(f"{prefix}{suffix}.csv"), "png": Path(f"{prefix}{suffix}.png")}
+    inputs = (vessel.source_path, vessel.hydro_path())
+    for key, kind in (("linear", "results (NetCDF)"), ("csv", "table (CSV)"), ("png", "PNG figure")) + (
+            () if args.linear else (("nc", "results (NetCDF)"),)):
+        check_output("--out", paths[key], kind, inputs=inputs)
+    g = vessel.environment.g_m_s2
+    if args.omega_e is not None:
+        lo, hi = args.omega_e
+        if not lo < hi:
+            raise ConfigError(f"--omega-e: {lo:g} {hi:g}: give MIN < MAX")
+        omega = wave_frequency_of(np.linspace(lo, hi, args.n_omega), vessel.speed_m_s, g)
+    else:
+        omega = default_frequencies(vessel, args.n_omega)
+    linear_split = linear_rao(vessel, omega)
+    linear_split.to_netcdf(paths["linear"])
+    linear = merge_complex(linear_split)
+    td = None
+    if not args.linear:
+        options = RaoOptions(settle_s=args.settle, window_periods=args.window_periods, dt_s=args.dt)
+        td_split = rao_set(vessel, omega, args.steepness, options, workers=args.workers, progress=not args.quiet)
+        td_split.to_netcdf(paths["nc"])
+        td = merge_complex(td_split)
+    channels = ("heave", "pitch", "p_cushion", "p_bag", "acc_bow", "acc_cg", "acc_stern")
+    rao_table(td, linear, channels).to_csv(paths["csv"], index=False)
+    plot_raos(td, linear, paths["png"], f"{vessel.name} at {vessel.operation.speed_kn:g} kn, head seas")
+    if td is not None:
+        failed = int((td.status != "completed").sum())
+        unsettled = int((~td.settled & (td.status == "completed")).sum())
+        print(f"{td.status.size} cases: {td.status.size - failed} completed, {failed} failed or stopped, "
+              f"{unsettled} not settled (first harmonics of {', '.join(SETTLE_CHANNELS)} still changing)")
+        for i in np.flatnonzero((td.status != "completed").values.ravel())[:5]:
+            print(f"  {td.message.values.ravel()[i]}")
+    for key in (("linear", "csv", "png") if args.linear else ("nc", "linear", "csv", "png")):
+        print(f"written: {paths[key]}")
     return 0
 
 
@@ -352,7 +449,7 @@ def main(argv: list[str] | None = None) -> int:
 
     _configure_logging(args)
     commands = {"run": _cmd_run, "vessels": _cmd_vessels, "show": _cmd_show, "hydro": _cmd_hydro,
-                "replay": _cmd_replay}
+                "replay": _cmd_replay, "rao": _cmd_rao}
     try:
         return commands[args.command](args)
     except BrokenPipeError:  # `ses-sim show ses35 | head`: the reader has all it wants

@@ -1,0 +1,90 @@
+"""Figures of the analyses (matplotlib's object API on the Agg canvas: no display needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+#: the RAO panels (after Moulijn's Figs. 4–9): variable, how it is shown, label
+RAO_PANELS = (
+    ("heave", "first", 1.0, "heave / ζa [m/m]"),
+    ("pitch", "first", np.degrees(1.0), "pitch / ζa [deg/m]"),
+    ("p_cushion", "first", 1e-3, "cushion excess pressure / ζa [kPa/m]"),
+    ("p_bag", "first", 1e-3, "bag excess pressure / ζa [kPa/m]"),
+    ("acc_bow", "peak", 1.0, "bow acceleration, peak level / ζa [m/s²/m]"),
+    ("heave", "mean", 1.0, "sinkage (mean heave, up +) [m]"),
+)
+
+
+def plot_raos(td: xr.Dataset | None, linear: xr.Dataset | None, path: str | Path, title: str) -> Path:
+    """RAO panels against the encounter frequency: one curve per steepness kA, the linear model dashed.
+
+    ``td`` and ``linear`` are :func:`ses_sim.analysis.rao.rao_set` and
+    :func:`ses_sim.analysis.linear.linear_rao` with complex values merged.
+    """
+    fig = Figure(figsize=(11, 9), constrained_layout=True)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(3, 2).ravel()
+    for ax, (name, kind, scale, label) in zip(axes, RAO_PANELS):
+        if td is not None and name in td:
+            for ka in td.steepness.values:
+                case = td.sel(steepness=ka)
+                if kind == "first":
+                    y = np.abs(case[name].values)
+                elif kind == "peak":  # half the peak-to-peak level per unit amplitude
+                    y = 0.5 * case[f"{name}_peak_to_peak"].values / case.amplitude.values
+                else:
+                    y = case[f"{name}_mean"].values
+                ax.plot(td.omega_e.values, scale * y, "o-", ms=3, label=f"kA = {ka:g}")
+        if linear is not None and name in linear:
+            if kind == "mean":
+                y = np.full(linear.omega.size, linear[name].attrs.get("mean", 0.0))
+            else:
+                y = np.abs(linear[name].values)
+            ax.plot(linear.omega_e.values, scale * y, "k--", lw=1.2, label="linear model")
+        ax.set_xlabel("encounter frequency ω_e [rad/s]")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def rao_table(td: xr.Dataset | None, linear: xr.Dataset | None, channels) -> "pandas.DataFrame":
+    """One row per case (and per frequency of the linear model): magnitudes, phases [deg], means."""
+    import pandas as pd
+
+    rows = []
+    for model, ds in (("time domain", td), ("linear", linear)):
+        if ds is None:
+            continue
+        steepness = ds.steepness.values if "steepness" in ds.dims else [np.nan]
+        for i, w in enumerate(ds.omega.values):
+            for j, ka in enumerate(steepness):
+                case = ds.isel(omega=i, steepness=j) if "steepness" in ds.dims else ds.isel(omega=i)
+                row = {"model": model, "omega_rad_s": w, "omega_e_rad_s": float(ds.omega_e.values[i]),
+                       "steepness": ka}
+                if "steepness" in ds.dims:
+                    row.update(amplitude_m=float(case.amplitude), status=str(case.status.values),
+                               settled=bool(case.settled), closed_share_bow=float(case.closed_share_bow),
+                               closed_share_stern=float(case.closed_share_stern))
+                for name in channels:
+                    if name not in ds:
+                        continue
+                    value = complex(case[name].values)
+                    units = ds[name].attrs.get("units", "")
+                    row[f"{name}_abs [{units}]"] = abs(value)
+                    row[f"{name}_phase [deg]"] = float(np.degrees(np.angle(value)))
+                    mean = case[f"{name}_mean"].values if f"{name}_mean" in ds else ds[name].attrs.get("mean")
+                    row[f"{name}_mean"] = float(mean)
+                    if f"{name}_peak_to_peak" in ds:
+                        row[f"{name}_peak_to_peak"] = float(case[f"{name}_peak_to_peak"])
+                        row[f"{name}_higher"] = float(case[f"{name}_higher"])
+                rows.append(row)
+    return pd.DataFrame(rows)
