@@ -23,6 +23,7 @@ Examples:
   ses-sim show ses35                          print the config and its static equilibrium
   ses-sim replay ses35.mcap                   replay a run in the Rerun viewer (--save out.rrd headless)
   ses-sim rao ses35 --steepness 0.01 0.05     RAOs from regular-wave runs and the linear model (--linear: it alone)
+  ses-sim stats ses35.mcap                    spectra, significant values and ISO 2631 ride quality of a run
   ses-sim hydro build ses35                   run the BEM (Capytaine) for the side hulls
   ses-sim hydro inspect ses35.hydro.nc        kernel quality report and a figure of A, B, K, the fit
 """
@@ -113,6 +114,22 @@ def _parser() -> argparse.ArgumentParser:
                     help="ride-control vent valves on, or off (held shut); default: as the vessel file says")
     ra.add_argument("--out", type=Path, default=None, metavar="PREFIX", help="output prefix (default: VESSEL_rao)")
     ra.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    st = sub.add_parser("stats", parents=[common], help="irregular-sea statistics of a run log: spectra, levels, ISO 2631",
+                        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                        description="Welch spectra with their confidence band against the linear model's |RAO|² S, "
+                        "RMS and significant values, maxima and zero-crossing periods, and ISO 2631-1 weighted "
+                        "accelerations (W_k RMS and VDV, W_f motion sickness dose value) at the bow, CG, stern "
+                        "and any --station.")
+    st.add_argument("log", type=Path, help="MCAP log of a run")
+    st.add_argument("--after", type=float, default=None,
+                    help="start of the analysed record [s] (default: the run's ramp + 30 s)")
+    st.add_argument("--station", action="append", default=[], metavar="NAME=X",
+                    help="also the vertical acceleration at body station x [m], forward positive (repeatable)")
+    st.add_argument("--segment", type=float, default=None, help="Welch segment [s] (default: record/8, at most 200 s)")
+    st.add_argument("--no-linear", action="store_true", help="no linear prediction")
+    st.add_argument("--png", type=Path, default=None, help="figure of the spectra (default: LOG_stats.png in the working folder)")
+    st.add_argument("--nc", type=Path, default=None, help="also write the statistics as NetCDF")
 
     sub.add_parser("vessels", parents=[common], help="list the built-in vessels")
     s = sub.add_parser("show", parents=[common], help="print a vessel's config and its solved static equilibrium")
@@ -348,6 +365,60 @@ def _cmd_rao(args) -> int:
     return 0
 
 
+def _cmd_stats(args) -> int:
+    from .analysis.plots import plot_spectra
+    from .analysis.statistics import statistics_of
+    from .errors import ConfigError
+    from .mcap_log import read_log
+    from .run import case_from_log
+
+    if not args.log.is_file():
+        raise ConfigError(f"{args.log}: no such log file")
+    stations = {}
+    for item in args.station:
+        name, _, x = item.partition("=")
+        try:
+            stations[name.strip()] = float(x)
+        except ValueError:
+            raise ConfigError(f"--station: {item!r} is not NAME=X (x in m, forward positive)") from None
+        if not (name.strip() and math.isfinite(stations[name.strip()])):
+            raise ConfigError(f"--station: {item!r} is not NAME=X (x in m, forward positive)")
+    png = args.png if args.png is not None else Path(args.log.stem + "_stats.png")
+    check_output("--png", png, "PNG figure", inputs=(args.log,))
+    if args.nc is not None:
+        check_output("--nc", args.nc, "results (NetCDF)", inputs=(args.log, png))
+    vessel, sea, options = case_from_log(args.log)
+    after = args.after if args.after is not None else options.ramp_s + 30.0
+    check_ranges(args, {"--after": (0.0, 1e7), "--segment": (1e-2, 1e6)})
+    traces = read_log(args.log)
+    try:
+        stats = statistics_of(traces, vessel, sea, after, stations, segment_s=args.segment, linear=not args.no_linear)
+    except ValueError as err:
+        raise ConfigError(f"--after/--segment: {err}") from None
+    if sea.parameters.get("method") == "equal_weight":
+        print("note: the sea has one component per equal-energy bin: where an RAO varies within a bin the "
+              "response spectrum is lumpy about |RAO|² S (a finer sea: waves.irregular(..., n_components=N))")
+    units = {n: traces[n].attrs.get("units", "") for n in stats.channel.values if n in traces}
+    units.update({n: "m/s^2" for n in stations})
+    print(f"{vessel.name}, {stats.attrs['record_s']:.0f} s from t = {after:g} s, Welch segments of "
+          f"{stats.attrs['segment_s']:.0f} s (ν = {stats.attrs['degrees_of_freedom']:.0f})")
+    print(f"  {'channel':18s} {'units':8s} {'mean':>11s} {'RMS σ':>11s} {'4σ':>11s} {'max |x-mean|':>12s} "
+          f"{'Tz [s]':>7s} {'Wk RMS':>8s} {'VDV':>7s} {'MSDV':>7s}")
+    for name in stats.channel.values:
+        c = stats.sel(channel=name)
+        iso = (f" {float(c.iso_wk_rms):8.3f} {float(c.vdv):7.3f} {float(c.msdv):7.3f}"
+               if math.isfinite(float(c.iso_wk_rms)) else "")
+        print(f"  {name:18s} {units.get(name, ''):8s} {float(c['mean']):11.4g} {float(c.rms):11.4g} "
+              f"{float(c.significant):11.4g} {float(c.max_abs):12.4g} {float(c.tz_s):7.2f}{iso}")
+    print("  (accelerations: ISO 2631-1 W_k RMS [m/s²], VDV [m/s^1.75] over the record; MSDV [m/s^1.5] with W_f)")
+    plot_spectra(stats, png, f"{vessel.name} at {vessel.operation.speed_kn:g} kn: response spectra", units)
+    print(f"written: {png}")
+    if args.nc is not None:
+        stats.to_netcdf(args.nc)
+        print(f"written: {args.nc}")
+    return 0
+
+
 def _cmd_replay(args) -> int:
     from .errors import ConfigError
     from .replay import default_mode, replay
@@ -449,7 +520,7 @@ def main(argv: list[str] | None = None) -> int:
 
     _configure_logging(args)
     commands = {"run": _cmd_run, "vessels": _cmd_vessels, "show": _cmd_show, "hydro": _cmd_hydro,
-                "replay": _cmd_replay, "rao": _cmd_rao}
+                "replay": _cmd_replay, "rao": _cmd_rao, "stats": _cmd_stats}
     try:
         return commands[args.command](args)
     except BrokenPipeError:  # `ses-sim show ses35 | head`: the reader has all it wants

@@ -341,7 +341,7 @@ def jonswap_spectrum(omega: np.ndarray | float, hs_m: float, tp_s: float,
             * _jonswap_peak_factor(nu, gamma))
 
 
-def _spectrum_function(spectrum: str, hs_m: float, tp_s: float, gamma: float):
+def spectrum_function(spectrum: str, hs_m: float, tp_s: float, gamma: float):
     """S(ω) as a one-argument callable, and its canonical kind name."""
     name = spectrum.lower()
     if name == "jonswap":
@@ -353,7 +353,7 @@ def _spectrum_function(spectrum: str, hs_m: float, tp_s: float, gamma: float):
 
 def energy_share_below(spectrum: str, hs_m: float, tp_s: float, gamma: float, omega_max: float) -> float:
     """Share of the spectrum's m0 (its energy) at frequencies below ``omega_max``."""
-    s_of_w, _ = _spectrum_function(spectrum, hs_m, tp_s, gamma)
+    s_of_w, _ = spectrum_function(spectrum, hs_m, tp_s, gamma)
     below, _ = integrate.quad(lambda w: float(s_of_w(w)), 0.0, omega_max, limit=200)
     total, _ = integrate.quad(lambda w: float(s_of_w(w)), 0.0, np.inf, limit=200)
     return below / total
@@ -397,7 +397,7 @@ def sea_statistics(components: WaveComponents) -> dict[str, float]:
 
 def spectrum_statistics(spectrum: str, hs_m: float, tp_s: float, gamma: float = 3.3) -> dict[str, float]:
     """Hs [m] and Tz [s] of the whole spectrum asked for (all frequencies)."""
-    s_of_w, _ = _spectrum_function(spectrum, hs_m, tp_s, gamma)
+    s_of_w, _ = spectrum_function(spectrum, hs_m, tp_s, gamma)
     wp = 2.0 * math.pi / tp_s
     m0, _ = integrate.quad(lambda w: float(s_of_w(w)), 0.0, np.inf, limit=200)
     m2, _ = integrate.quad(lambda w: w * w * float(s_of_w(w)), 0.0, 100.0 * wp, limit=400)
@@ -409,7 +409,7 @@ def spectrum_statistics(spectrum: str, hs_m: float, tp_s: float, gamma: float = 
 # --------------------------------------------------------------------------
 def default_frequency_range(spectrum: str, tp_s: float, gamma: float = 3.3) -> tuple[float, float]:
     """The (ω_min, ω_max) [rad/s] :func:`irregular` uses when none is given."""
-    s_of_w, _ = _spectrum_function(spectrum, 1.0, tp_s, gamma)
+    s_of_w, _ = spectrum_function(spectrum, 1.0, tp_s, gamma)
     return _default_range(s_of_w, 2.0 * math.pi / tp_s)
 
 
@@ -507,7 +507,7 @@ def irregular(spectrum: str, hs_m: float, tp_s: float, gamma: float = 3.3, seed:
     # The range and bins depend on the spectrum's shape only; a unit Hs stands
     # in for calm (Hs = 0) so that the root finding stays well posed.
     hs_shape = hs_m if hs_m > 0.0 else 1.0
-    s_of_w, kind = _spectrum_function(spectrum, hs_shape, tp_s, gamma)
+    s_of_w, kind = spectrum_function(spectrum, hs_shape, tp_s, gamma)
     wp = 2.0 * math.pi / tp_s
     lo_default, hi_default = _default_range(s_of_w, wp)
     w_lo = lo_default if omega_min is None else float(omega_min)

@@ -148,6 +148,32 @@ def frequency_response(lin: Linearisation, omega_e: np.ndarray, wave_columns: np
     return states, outputs
 
 
+def natural_modes(vessel: Vessel, equilibrium: Equilibrium | None = None) -> list[tuple[complex, str]]:
+    """Oscillatory modes of the craft with the hull's memory left out (A∞, B∞, C∞ only).
+
+    Returns ``(eigenvalue [1/s], the state that moves most)`` of each underdamped mode,
+    by increasing frequency: ``|Im λ|`` is its natural frequency [rad/s], ``−Re λ/|λ|``
+    its damping ratio. States are compared in units of their rest values (air masses)
+    or metres and radians (motions).
+    """
+    if equilibrium is None:
+        equilibrium = equilibrium_of(vessel)
+    hydro = load_hull_hydrodynamics(vessel, equilibrium) if vessel.hydro.enabled else None
+    calm = WaveComponents(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0), kind="calm")
+    model, _, _, _ = attach_hydrodynamics(equilibrium.model, hydro, calm, 0.005, memory=False)
+    rest = equilibrium.state()
+    lin = linearise(model, rest, np.ones(len(model.layout.wave_terms)))
+    values, vectors = np.linalg.eig(lin.a)
+    names = model.layout.state_names(rest.size)
+    # the mode is named by the motion (m, rad) or air mass (share of its rest value) that
+    # moves most; filter and actuator states, at rest at zero, name none
+    named = np.array([n in ("heave", "pitch") or r != 0.0 for n, r in zip(names, rest)])
+    scale = np.where(np.abs(rest) > 0.0, np.abs(rest), 1.0)
+    modes = [(complex(v), names[int(np.argmax(np.where(named, np.abs(vec) / scale, -1.0)))])
+             for v, vec in zip(values, vectors.T) if v.imag > 1e-9]
+    return sorted(modes, key=lambda m: m[0].imag)
+
+
 def linear_rao(vessel: Vessel, omega: np.ndarray, hydro: HullHydrodynamics | None = None,
                equilibrium: Equilibrium | None = None) -> xr.Dataset:
     """First-order transfer functions of every channel in regular head waves, per unit amplitude.

@@ -88,3 +88,35 @@ def rao_table(td: xr.Dataset | None, linear: xr.Dataset | None, channels) -> "pa
                         row[f"{name}_higher"] = float(case[f"{name}_higher"])
                 rows.append(row)
     return pd.DataFrame(rows)
+
+
+def plot_spectra(stats: xr.Dataset, path: str | Path, title: str, units: dict[str, str]) -> Path:
+    """One panel per channel: the run's Welch spectrum with its confidence band, and the linear prediction."""
+    names = list(stats.channel.values)
+    n_cols = 2
+    n_rows = -(-len(names) // n_cols)
+    fig = Figure(figsize=(11, 2.6 * n_rows + 0.6), constrained_layout=True)
+    FigureCanvasAgg(fig)
+    axes = np.atleast_1d(fig.subplots(n_rows, n_cols)).ravel()
+    w = stats.omega_e.values
+    for ax, name in zip(axes, names):
+        ch = stats.sel(channel=name)
+        ax.fill_between(w, ch.spectrum_lower.values, ch.spectrum_upper.values, color="C0", alpha=0.25,
+                        label=f"{stats.attrs['confidence']:.0%} band")
+        ax.plot(w, ch.spectrum.values, "C0", lw=1.2, label="time domain (Welch)")
+        if np.isfinite(ch.linear_spectrum.values).any():
+            ax.plot(w, ch.linear_spectrum.values, "k--", lw=1.0, label="linear |RAO|² S")
+        ax.set_ylabel(f"S [({units.get(name, '')})² s/rad]")
+        ax.set_title(f"{name}: σ = {float(ch.rms):.3g}, Tz = {float(ch.tz_s):.2f} s", fontsize=9)
+        ax.set_xlabel("encounter frequency ω_e [rad/s]")
+        top = np.nanmax(ch.spectrum_upper.values)
+        ax.set_xlim(0.0, float(w[np.flatnonzero(ch.spectrum.values > 1e-3 * np.nanmax(ch.spectrum.values))[-1]]) * 1.1)
+        ax.set_ylim(0.0, top * 1.05 if np.isfinite(top) and top > 0 else 1.0)
+        ax.grid(True, alpha=0.3)
+    for ax in axes[len(names):]:
+        ax.set_visible(False)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title)
+    path = Path(path)
+    fig.savefig(path, dpi=100)
+    return path
