@@ -178,9 +178,10 @@ def weighting_sos(name: str, fs_hz: float) -> np.ndarray:
 
     Accuracy against :func:`weighting_response` ``(name, f, fs_hz)``: the bilinear transform warps
     frequency by ``tan(π f/fs)/(π f/fs)`` (3.4 % at ``fs/10``), so the magnitude is within 1 % for
-    ``f <= fs/20`` and within about 3 % (0.3 dB) up to ``fs/10`` for W_k; W_f's steep skirt
-    (``f > 1 Hz``, below 1/40 of its peak) is off by more in relative terms but by less than
-    0.1 % of the peak in absolute terms.
+    ``f <= fs/20`` and within 3.5 % (0.3 dB) up to ``fs/10`` for W_k and W_d. W_f's steep skirt
+    (``f > 1 Hz``, below 1/40 of its peak) is off by up to 13 % of its own value at ``fs/10``, but
+    by less than 0.1 % of W_f's peak (``fs >= 16 Hz``); where W_f is at least 1/10 of its peak it
+    is within 1 %. ISO 8041 allows instruments far more (about ±1 dB).
 
     Parameters
     ----------
@@ -201,7 +202,7 @@ def weighting_sos(name: str, fs_hz: float) -> np.ndarray:
         if math.isinf(f):
             return f
         x = math.pi * min(f, _PREWARP_CAP * fs_hz) / fs_hz
-        return f
+        return f * math.tan(x) / x
 
     zeros, poles, gain = [], [], w.gain
     for _, num, den in _stages(w, low_pass, warp):
