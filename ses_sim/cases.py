@@ -5,6 +5,10 @@ from a parent that has already compiled the craft's code and fitted its
 radiation (``warm``), so a case pays neither; where fork is not available they
 load both from the on-disk caches (:func:`ses_sim.assembly.cache_dir`).
 
+Each worker runs one BLAS thread: the cases are the parallelism, and BLAS's own
+threads in every worker would fight over the same cores (measured: 2 workers ran a
+set ×0.4 the speed of one process until this was done).
+
 A case that fails with bad input (:class:`ses_sim.errors.SesSimError`) comes back as
 a :class:`CaseFailure` in its place; it does not stop the others.
 """
@@ -37,6 +41,13 @@ def available_cores() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         return os.cpu_count() or 1
+
+
+def _one_thread_per_worker() -> None:
+    """Worker initializer: one BLAS thread, so that N workers use N cores, not N × the BLAS pool."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
 
 
 def _guarded(function: Callable[[Any], Any], index: int, case: Any) -> Any:
@@ -96,7 +107,8 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
             return results
         context = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods()
                                               else "spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                                 initializer=_one_thread_per_worker) as pool:
             pending: dict[Future, int] = {pool.submit(_guarded, function, i, c): i for i, c in enumerate(cases)}
             try:
                 while pending:

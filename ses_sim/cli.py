@@ -391,10 +391,7 @@ def _cmd_stats(args) -> int:
     after = args.after if args.after is not None else options.ramp_s + 30.0
     check_ranges(args, {"--after": (0.0, 1e7), "--segment": (1e-2, 1e6)})
     traces = read_log(args.log)
-    try:
-        stats = statistics_of(traces, vessel, sea, after, stations, segment_s=args.segment, linear=not args.no_linear)
-    except ValueError as err:
-        raise ConfigError(f"--after/--segment: {err}") from None
+    stats = statistics_of(traces, vessel, sea, after, stations, segment_s=args.segment, linear=not args.no_linear)
     if sea.parameters.get("method") == "equal_weight":
         print("note: the sea has one component per equal-energy bin: where an RAO varies within a bin the "
               "response spectrum is lumpy about |RAO|² S (a finer sea: waves.irregular(..., n_components=N))")

@@ -51,10 +51,17 @@ def harmonic_fit(t_s: np.ndarray, x: np.ndarray, omega: float, n_harmonics: int 
     n_harmonics : harmonics fitted, 1 the fundamental alone.
     drift : fit a linear trend too (a response still settling leaves less in the harmonics).
     """
+    return harmonic_fits(t_s, np.asarray(x, dtype=float)[:, None], omega, n_harmonics, drift)[0]
+
+
+def harmonic_fits(t_s: np.ndarray, x: np.ndarray, omega: float, n_harmonics: int = 3,
+                  drift: bool = True) -> list[HarmonicFit]:
+    """:func:`harmonic_fit` of each column of ``x`` (shape (n_samples, n_signals)), in one solve."""
     t = np.asarray(t_s, dtype=float)
     x = np.asarray(x, dtype=float)
-    if t.size != x.size or t.size < 2 * n_harmonics + 2:
-        raise ValueError(f"harmonic_fit: {t.size} samples are too few for {n_harmonics} harmonics")
+    if x.ndim != 2 or t.size != x.shape[0] or t.size < 2 * n_harmonics + 2:
+        raise ValueError(f"harmonic_fit: {t.size} samples are too few for {n_harmonics} harmonics, or the "
+                         "signals do not match the times")
     t_mid = 0.5 * (t[0] + t[-1])
     columns = [np.ones_like(t)]
     if drift:
@@ -64,11 +71,14 @@ def harmonic_fit(t_s: np.ndarray, x: np.ndarray, omega: float, n_harmonics: int 
     design = np.column_stack(columns)
     coef, *_ = np.linalg.lstsq(design, x, rcond=None)
     k = 2 if drift else 1
+    residual = x - design @ coef
+    rms = np.sqrt(np.mean(residual**2, axis=0))
+    ptp = np.ptp(x, axis=0)
     # a cos + b sin = Re[(a − i b) e^{iωt}]
     harmonics = coef[k::2] - 1j * coef[k + 1::2]
-    residual = x - design @ coef
-    return HarmonicFit(mean=float(coef[0]), drift=float(coef[1]) if drift else 0.0, harmonics=harmonics,
-                       residual_rms=float(np.sqrt(np.mean(residual**2))), peak_to_peak=float(np.ptp(x)))
+    return [HarmonicFit(mean=float(coef[0, j]), drift=float(coef[1, j]) if drift else 0.0,
+                        harmonics=harmonics[:, j], residual_rms=float(rms[j]), peak_to_peak=float(ptp[j]))
+            for j in range(x.shape[1])]
 
 
 def whole_periods(t_s: np.ndarray, omega: float, t_end_s: float, n_periods: int) -> slice:

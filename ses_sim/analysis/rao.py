@@ -26,7 +26,7 @@ from ..run import COMPLETED, RunOptions, check_sea, simulate
 from ..hydro.encounter import encounter_frequency as encounter_frequency_of
 from ..waves import encounter_frequency, regular, wavenumber
 from .complex_values import split_complex
-from .harmonics import harmonic_fit, whole_periods
+from .harmonics import harmonic_fits, whole_periods
 
 LOG = logging.getLogger(__name__)
 
@@ -101,16 +101,17 @@ def case_result(case: RaoCase) -> dict:
     n_periods = int(round(window * omega_e / (2.0 * math.pi)))
     last = whole_periods(t, omega_e, t_end, n_periods)
     before = whole_periods(t, omega_e, t_end - window, n_periods)
+    names = list(tr.data_vars)
+    rows = np.column_stack([tr[name].values for name in names])
+    fits = harmonic_fits(t[last], rows[last], omega_e, opt.n_harmonics)
+    earlier = harmonic_fits(t[before], rows[before], omega_e, opt.n_harmonics)
     change = 0.0
-    for name in tr.data_vars:
-        x = tr[name].values
-        fit = harmonic_fit(t[last], x[last], omega_e, opt.n_harmonics)
+    for name, fit, prior in zip(names, fits, earlier):
         out[name] = (fit.first / amplitude, fit.mean, fit.peak_to_peak, fit.higher_share)
         if name in SETTLE_CHANNELS:
-            earlier = harmonic_fit(t[before], x[before], omega_e, opt.n_harmonics).first
-            scale = max(abs(fit.first), abs(earlier))
+            scale = max(abs(fit.first), abs(prior.first))
             if scale > 0.0:
-                change = max(change, abs(fit.first - earlier) / scale)
+                change = max(change, abs(fit.first - prior.first) / scale)
     out["settle_change"] = change
     for seal, gap in SEAL_GAPS.items():
         if gap in tr:

@@ -16,6 +16,7 @@ import xarray as xr
 from scipy import signal, stats
 
 from ..config import Vessel
+from ..errors import ConfigError
 from ..waves import WaveComponents, spectrum_function
 from .complex_values import merge_complex
 
@@ -125,7 +126,8 @@ def statistics_of(traces: xr.Dataset, vessel: Vessel, sea: WaveComponents, after
     rec = after(traces, after_s)
     t = rec.time.values
     if t.size < 16:
-        raise ValueError(f"after {after_s:g} s the record holds {t.size} samples: too short for statistics")
+        raise ConfigError(f"--after {after_s:g}: the record after it holds {t.size} samples, too few for "
+                          "statistics: start earlier or run longer")
     fs = 1.0 / float(np.median(np.diff(t)))
     series = {name: rec[name].values for name in channels if name in rec}
     for name, x in (stations_m or {}).items():
@@ -220,6 +222,8 @@ def _linear_spectra(vessel: Vessel, sea: WaveComponents, omega_e: np.ndarray, na
             h = rao.heave_acceleration.values - stations_m[n] * rao.pitch_acceleration.values
         else:
             continue
-        smooth = np.convolve(np.abs(h) ** 2 * density, weight, mode="same") * d_omega
+        full = np.convolve(np.abs(h) ** 2 * density, weight) * d_omega
+        start = (weight.size - 1) // 2
+        smooth = full[start:start + fine.size]
         out[i, valid] = np.interp(omega_e[valid], fine, smooth)
     return out

@@ -1,0 +1,124 @@
+"""RAO sets: parallel against serial wall time, the linear model's cost, and the agreement table.
+
+* A 30-frequency x 3-steepness time-domain RAO set of ses35 (50 kn, the CLI's
+  default range and steepnesses 0.01, 0.03, 0.05) on 2 worker processes against the
+  same set run serially in this process, back to back (goal: ratio >= 1.8 on 2 cores).
+* The linear frequency-domain model's time for the same 30 frequencies.
+* Time domain (small amplitude, kA 0.0005) against the linear model at 0 and 50 kn:
+  the largest magnitude difference as a share of each channel's peak, and the largest
+  phase difference where the response is above 5 % of its peak.
+
+Results go to ``benchmarks/results/bench_rao.{json,md}``.
+
+Usage::
+
+    PYTHONPATH=. python benchmarks/bench_rao.py          # about 3 min on 2 cores
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+sys.path.insert(0, str(Path(__file__).parent))
+from common import machine_info, write_results  # noqa: E402
+
+from ses_sim.analysis.complex_values import merge_complex  # noqa: E402
+from ses_sim.analysis.linear import linear_rao  # noqa: E402
+from ses_sim.analysis.rao import RaoOptions, default_frequencies, rao_set, wave_frequency_of  # noqa: E402
+from ses_sim.config import load_vessel, with_value  # noqa: E402
+from ses_sim.hull import cached_fit, load_hull_hydrodynamics, read_hull_data, speed_corrected  # noqa: E402
+from ses_sim.equilibrium import equilibrium_of  # noqa: E402
+
+STEEPNESS = (0.01, 0.03, 0.05)
+CHANNELS = ("heave", "pitch", "p_cushion", "p_bag", "acc_cg")
+
+
+def _agreement(speed_kn: float) -> dict:
+    vessel = with_value(load_vessel("ses35"), "operation.speed_kn", speed_kn, "bench")
+    g = vessel.environment.g_m_s2
+    top = float(read_hull_data(vessel)[0].omega.max())
+    we = np.linspace(0.4, top, 24)
+    omega = wave_frequency_of(we, vessel.speed_m_s, g)
+    lin = merge_complex(linear_rao(vessel, omega))
+    td = merge_complex(rao_set(vessel, omega, [0.0005], workers=2, progress=False)).isel(steepness=0)
+    out = {"omega_e": [float(we[0]), float(we[-1])], "n": int(we.size)}
+    for name in CHANNELS:
+        a, b = lin[name].values, td[name].values
+        peak = np.abs(a).max()
+        err = np.abs(np.abs(b) - np.abs(a)) / peak
+        big = np.abs(a) > 0.05 * peak
+        out[name] = {"magnitude_share_of_peak": float(err.max()), "at_omega_e": float(we[err.argmax()]),
+                     "phase_deg": float(np.abs(np.degrees(np.angle(b[big] / a[big]))).max())}
+    eq = equilibrium_of(vessel)
+    out["state_space_states"] = int(cached_fit(speed_corrected(load_hull_hydrodynamics(vessel, eq),
+                                                                vessel.speed_m_s),
+                                               vessel.hydro.state_space_tolerance).shape[0] - 2)
+    return out
+
+
+def main() -> None:
+    vessel = load_vessel("ses35")
+    omega = default_frequencies(vessel, 30)
+    # warm: compile, fit, solve the equilibrium once (both timings below start warm)
+    rao_set(vessel, omega[:2], [STEEPNESS[0]], workers=1, progress=False)
+    # serial on one core: one BLAS thread, as each worker has (BLAS's threads gain nothing on
+    # these small fits, and would let the "serial" run use both cores)
+    with threadpool_limits(1):
+        t0 = time.perf_counter()
+        serial = rao_set(vessel, omega, STEEPNESS, workers=1, progress=False)
+        t_serial = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    parallel = rao_set(vessel, omega, STEEPNESS, workers=2, progress=False)
+    t_parallel = time.perf_counter() - t0
+    same = bool(np.array_equal(serial.heave.values, parallel.heave.values, equal_nan=True))
+    status = {s: int((parallel.status == s).sum()) for s in np.unique(parallel.status.values)}
+    t0 = time.perf_counter()
+    linear_rao(vessel, omega)
+    t_linear = time.perf_counter() - t0
+    agreement = {kn: _agreement(kn) for kn in (0.0, 50.0)}
+    res = {"machine": machine_info(), "cases": int(omega.size * len(STEEPNESS)), "serial_s": t_serial,
+           "parallel_2_s": t_parallel, "ratio": t_serial / t_parallel, "same_results": same, "status": status,
+           "linear_s": t_linear, "agreement": agreement, "options": repr(RaoOptions())}
+    lines = [
+        "# RAO sets: parallel against serial, the linear model, time domain against linear",
+        "",
+        f"ses35 at 50 kn, {omega.size} frequencies (encounter {0.3:g}–{float(read_hull_data(vessel)[0].omega.max()):g}"
+        f" rad/s) x steepnesses {', '.join(map(str, STEEPNESS))}: {res['cases']} regular-wave runs "
+        f"({RaoOptions().settle_s:g} s settling + two windows of at least {RaoOptions().window_periods} periods). "
+        f"Machine: {res['machine']['cpus']} CPUs (shared), commit {res['machine']['git_commit'][:10]}"
+        f"{' (dirty tree)' if res['machine']['git_dirty'] else ''}.",
+        "",
+        "| | wall [s] |",
+        "|---|---|",
+        f"| serial (this process, one core: one BLAS thread) | {t_serial:.1f} |",
+        f"| 2 worker processes | {t_parallel:.1f} |",
+        f"| **ratio** (goal ≥ 1.8) | **×{res['ratio']:.2f}** {'met' if res['ratio'] >= 1.8 else 'not met'} |",
+        f"| linear model, same {omega.size} frequencies | {t_linear:.3f} |",
+        "",
+        f"Identical results serial and parallel: {same}. Case status: {status} (the stops are the wet deck "
+        "entering the water in the steeper waves near the heave–pitch resonance).",
+        "",
+        "## Time domain (kA 0.0005) against the linear model",
+        "",
+        "| speed | ω_e [rad/s] | state-space states | channel | max magnitude error / peak | at ω_e | max phase error [deg] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for kn, a in agreement.items():
+        for name in CHANNELS:
+            c = a[name]
+            lines.append(f"| {kn:g} kn | {a['omega_e'][0]:.2g}–{a['omega_e'][1]:.2g} ({a['n']}) | "
+                         f"{a['state_space_states']} | {name} | {c['magnitude_share_of_peak']:.2%} | "
+                         f"{c['at_omega_e']:.2f} | {c['phase_deg']:.2f} |")
+    lines += ["", "Criterion (issue 10): 0.5 % of the peak and 1° for heave, pitch and cushion pressure."]
+    report = "\n".join(lines) + "\n"
+    write_results("bench_rao", res, report)
+    print(report)
+
+
+if __name__ == "__main__":
+    main()
