@@ -4,7 +4,8 @@
   default range and steepnesses 0.01, 0.03, 0.05) on 2 worker processes against the
   same set run serially in this process, back to back (goal: ratio >= 1.8 on 2 cores).
 * The linear frequency-domain model's time for the same 30 frequencies.
-* Time domain (small amplitude, kA 0.0005) against the linear model at 0 and 50 kn:
+* Time domain (small amplitude, kA 0.0005) against the linear model at 0 and 50 kn on the
+  BEM data, and at 50 kn above them up to 14 rad/s (the cushion resonance):
   the largest magnitude difference as a share of each channel's peak, and the largest
   phase difference where the response is above 5 % of its peak.
 
@@ -38,13 +39,13 @@ STEEPNESS = (0.01, 0.03, 0.05)
 CHANNELS = ("heave", "pitch", "p_cushion", "p_bag", "acc_cg")
 
 
-def _agreement(speed_kn: float) -> dict:
+def _agreement(speed_kn: float, tail: bool = False) -> dict:
     vessel = with_value(load_vessel("ses35"), "operation.speed_kn", speed_kn, "bench")
     g = vessel.environment.g_m_s2
     top = float(read_hull_data(vessel)[0].omega.max())
-    we = np.linspace(0.4, top, 24)
+    we = np.linspace(top, 14.0, 12) if tail else np.linspace(0.4, top, 24)
     omega = wave_frequency_of(we, vessel.speed_m_s, g)
-    lin = merge_complex(linear_rao(vessel, omega))
+    lin = merge_complex(linear_rao(vessel, omega, above_data="tail" if tail else "refuse"))
     td = merge_complex(rao_set(vessel, omega, [0.0005], workers=2, progress=False)).isel(steepness=0)
     out = {"omega_e": [float(we[0]), float(we[-1])], "n": int(we.size)}
     for name in CHANNELS:
@@ -80,15 +81,16 @@ def main() -> None:
     t0 = time.perf_counter()
     linear_rao(vessel, omega)
     t_linear = time.perf_counter() - t0
-    agreement = {kn: _agreement(kn) for kn in (0.0, 50.0)}
+    agreement = {"0 kn": _agreement(0.0), "50 kn": _agreement(50.0),
+                 "50 kn, above the BEM data (hull tails)": _agreement(50.0, tail=True)}
     res = {"machine": machine_info(), "cases": int(omega.size * len(STEEPNESS)), "serial_s": t_serial,
            "parallel_2_s": t_parallel, "ratio": t_serial / t_parallel, "same_results": same, "status": status,
            "linear_s": t_linear, "agreement": agreement, "options": repr(RaoOptions())}
     lines = [
         "# RAO sets: parallel against serial, the linear model, time domain against linear",
         "",
-        f"ses35 at 50 kn, {omega.size} frequencies (encounter {0.3:g}–{float(read_hull_data(vessel)[0].omega.max()):g}"
-        f" rad/s) x steepnesses {', '.join(map(str, STEEPNESS))}: {res['cases']} regular-wave runs "
+        f"ses35 at 50 kn, {omega.size} frequencies (encounter {float(parallel.omega_e[0]):.2g}–"
+        f"{float(parallel.omega_e[-1]):.3g} rad/s, the CLI's default range) x steepnesses {', '.join(map(str, STEEPNESS))}: {res['cases']} regular-wave runs "
         f"({RaoOptions().settle_s:g} s settling + two windows of at least {RaoOptions().window_periods} periods). "
         f"Machine: {res['machine']['cpus']} CPUs (shared), commit {res['machine']['git_commit'][:10]}"
         f"{' (dirty tree)' if res['machine']['git_dirty'] else ''}.",
@@ -111,10 +113,12 @@ def main() -> None:
     for kn, a in agreement.items():
         for name in CHANNELS:
             c = a[name]
-            lines.append(f"| {kn:g} kn | {a['omega_e'][0]:.2g}–{a['omega_e'][1]:.2g} ({a['n']}) | "
+            lines.append(f"| {kn} | {a['omega_e'][0]:.2g}–{a['omega_e'][1]:.2g} ({a['n']}) | "
                          f"{a['state_space_states']} | {name} | {c['magnitude_share_of_peak']:.2%} | "
                          f"{c['at_omega_e']:.2f} | {c['phase_deg']:.2f} |")
-    lines += ["", "Criterion (issue 10): 0.5 % of the peak and 1° for heave, pitch and cushion pressure."]
+    lines += ["", "Criterion (issue 10): 0.5 % of the peak and 1° for heave, pitch and cushion pressure, on the "
+              "BEM data. Above them the linear model continues A and B with the tails the kernels and the fit "
+              "assume (B ∝ ω⁻³, A − A∞ ∝ ω⁻²); the cushion resonance of ses35 at 50 kn (8.9 rad/s) lies there."]
     report = "\n".join(lines) + "\n"
     write_results("bench_rao", res, report)
     print(report)

@@ -60,7 +60,8 @@ def _guarded(function: Callable[[Any], Any], index: int, case: Any) -> Any:
 def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int | None = None,
               progress: bool = True, description: str = "cases",
               on_result: Callable[[int, Any], None] | None = None,
-              warm: Callable[[], None] | None = None) -> list[Any]:
+              warm: Callable[[], None] | None = None,
+              cost: Callable[[Any], float] | None = None) -> list[Any]:
     """``[function(case) for case in cases]``, in parallel over processes.
 
     Parameters
@@ -74,6 +75,8 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
         (e.g. to store it at once).
     warm : called once in this process before the workers start (compile, fit), so that
         forked workers inherit it.
+    cost : an estimate of each case's run time (any unit): the costliest cases start first,
+        so that no long case is left running alone at the end.
 
     Returns
     -------
@@ -109,7 +112,8 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
                                               else "spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=context,
                                  initializer=_one_thread_per_worker) as pool:
-            pending: dict[Future, int] = {pool.submit(_guarded, function, i, c): i for i, c in enumerate(cases)}
+            order = sorted(range(len(cases)), key=lambda i: -cost(cases[i])) if cost else range(len(cases))
+            pending: dict[Future, int] = {pool.submit(_guarded, function, i, cases[i]): i for i in order}
             try:
                 while pending:
                     finished, _ = wait(pending, return_when=FIRST_COMPLETED)

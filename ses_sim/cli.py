@@ -101,7 +101,9 @@ def _parser() -> argparse.ArgumentParser:
     ra.add_argument("vessel", nargs="?", default="ses35", help="built-in vessel name or path to a vessel .toml")
     ra.add_argument("--speed-kn", type=float, default=None, help="forward speed [kn] (default: the vessel's)")
     ra.add_argument("--omega-e", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
-                    help="encounter-frequency range [rad/s] (default: 0.3 rad/s to the hydro data's top)")
+                    help="encounter-frequency range [rad/s] (default: 0.3 rad/s to 1.5 x the cushion resonance, as far as "
+                    "the hydro data's wave frequencies reach; above the data the linear model continues the hull "
+                    "coefficients with their assumed tails)")
     ra.add_argument("--n-omega", type=int, default=30, help="number of frequencies")
     ra.add_argument("--steepness", type=float, nargs="+", default=[0.01, 0.03, 0.05], metavar="KA",
                     help="wave steepnesses kA of the time-domain runs")
@@ -341,7 +343,7 @@ def _cmd_rao(args) -> int:
         omega = wave_frequency_of(np.linspace(lo, hi, args.n_omega), vessel.speed_m_s, g)
     else:
         omega = default_frequencies(vessel, args.n_omega)
-    linear_split = linear_rao(vessel, omega)
+    linear_split = linear_rao(vessel, omega, above_data="tail")
     linear_split.to_netcdf(paths["linear"])
     linear = merge_complex(linear_split)
     td = None

@@ -84,3 +84,30 @@ def test_time_domain_raos_agree_with_the_linear_model(speed_kn):
         assert phase_error.max() <= 1.0, (name, phase_error.max())
     # the means of the linear model are the equilibrium's, which the runs keep at this amplitude
     assert td.p_cushion_mean.values == pytest.approx(lin.p_cushion.attrs["mean"], rel=1e-3)
+
+
+def test_above_the_bem_data_the_linear_model_continues_with_the_kernels_tails():
+    """At 50 kn the cushion resonance (8.9 rad/s) is met above the BEM data (4.7 rad/s).
+
+    The linear model continues A and B with the tails the kernels and the fit assume
+    (B ∝ ω⁻³, A − A∞ ∝ ω⁻²); the time loop's fit carries the same tail, so the two still
+    agree, if less closely than on the data (here within 1 % of each peak and 1°).
+    """
+    vessel = load_vessel("ses35")
+    g = vessel.environment.g_m_s2
+    top = float(read_hull_data(vessel)[0].omega.max())
+    we = np.linspace(top, 14.0, 9)
+    omega = wave_frequency_of(we, vessel.speed_m_s, g)
+    with pytest.raises(Exception, match="hydro data"):
+        linear_rao(vessel, omega)  # refused unless the tails are asked for
+    lin = merge_complex(linear_rao(vessel, omega, above_data="tail"))
+    assert not lin.hull_from_bem.values[1:].any()
+    td = merge_complex(rao_set(vessel, omega, [SMALL_KA], RaoOptions(), workers=2, progress=False)).isel(steepness=0)
+    for name in CHANNELS:
+        a, b = lin[name].values, td[name].values
+        peak = np.abs(a).max()
+        assert np.max(np.abs(np.abs(b) - np.abs(a))) / peak <= 0.01, name
+        significant = np.abs(a) > 0.05 * peak
+        assert np.abs(np.degrees(np.angle(b[significant] / a[significant]))).max() <= 1.0, name
+    # the cushion resonance is inside: the pressure RAO peaks within the range
+    assert 0 < int(np.argmax(np.abs(lin.p_cushion.values))) < we.size - 1

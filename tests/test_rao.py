@@ -44,13 +44,15 @@ def test_rao_linear_command_writes_what_the_function_gives(tmp_path):
     assert r.returncode == 0, r.stderr
     ds = xr.load_dataset(tmp_path / "lin_linear.nc")
     assert ds.heave.dims == ("complex", "omega") and list(ds.complex.values) == ["re", "im"]
-    again = merge_complex(linear_rao(load_vessel("ses35"), ds.omega.values))
+    again = merge_complex(linear_rao(load_vessel("ses35"), ds.omega.values, above_data="tail"))
     assert np.allclose(merge_complex(ds).heave.values, again.heave.values, rtol=1e-12, atol=0)
     assert (tmp_path / "lin_linear.png").read_bytes()[:4] == b"\x89PNG"
     table = (tmp_path / "lin_linear.csv").read_text().splitlines()
     assert table[0].startswith("model,") and len(table) == 1 + 6
-    # the default range runs from 0.3 rad/s to the hydro data's top, in encounter frequency
-    assert ds.omega_e.values[0] == pytest.approx(0.3) and ds.omega_e.values[-1] == pytest.approx(4.7, rel=0.05)
+    # the default range runs from 0.3 rad/s to 1.5 x the cushion resonance, in encounter frequency
+    cushion = max(m[0].imag for m in natural_modes(load_vessel("ses35")))
+    assert ds.omega_e.values[0] == pytest.approx(0.3) and ds.omega_e.values[-1] == pytest.approx(1.5 * cushion)
+    assert ds.hull_from_bem.values[0] and not ds.hull_from_bem.values[-1]
 
 
 def test_rao_command_time_domain_set(tmp_path):
@@ -74,7 +76,7 @@ def test_rao_command_time_domain_set(tmp_path):
     (["--steepness", "nan"], "--steepness"),
     (["--omega-e", "3", "1"], "--omega-e"),
     (["--n-omega", "0"], "--n-omega"),
-    (["--omega-e", "0.5", "40", "--linear"], "hydro data"),
+    (["--omega-e", "0.01", "4", "--linear"], "hydro data"),
 ])
 def test_rao_command_refuses_bad_input_in_one_line(tmp_path, args, needle):
     r = _cli("rao", "ses35", *args, "--out", str(tmp_path / "x"), cwd=tmp_path)

@@ -29,6 +29,8 @@ from ..errors import ConfigError
 from ..hull import DOFS, HullHydrodynamics, attach_hydrodynamics, excitation_at, load_hull_hydrodynamics, speed_corrected
 from ..model import CraftModel
 from ..waves import WaveComponents, column_coefficients, encounter_frequency, wavenumber
+from ..hydro.forward_speed import ADDED_MASS_TAIL_POWER
+from ..hydro.kernels import DEFAULT_TAIL_POWER
 from .complex_values import split_complex
 
 LOG = logging.getLogger(__name__)
@@ -98,27 +100,35 @@ def linearise(model: CraftModel, rest_state: np.ndarray, wave_scale: np.ndarray)
     return Linearisation(a, b_w, b_m, c, d_w, d_m, y0.copy(), o0)
 
 
-def memory_impedance(data_at_speed: xr.Dataset, omega_e: np.ndarray) -> np.ndarray:
+def memory_impedance(data_at_speed: xr.Dataset, omega_e: np.ndarray, above_data: str = "refuse") -> np.ndarray:
     """``Z_m(ω_e) = −ω_e²(A − A∞) + iω_e(B − B∞) − C∞``, shape (n, 2, 2), from the BEM data.
 
     ``data_at_speed`` is :func:`ses_sim.hull.speed_corrected` (its ``omega`` the encounter
-    frequency); A and B are interpolated between the BEM frequencies (PCHIP).
+    frequency); A and B are interpolated between the BEM frequencies (PCHIP). Above the
+    last BEM frequency ω_c, ``above_data="tail"`` continues them with the tails the
+    kernels assume, ``B(ω) = B(ω_c)(ω_c/ω)³`` and ``A − A∞ ∝ (ω_c/ω)²``; ``"refuse"``
+    raises :class:`ConfigError` there.
     """
     w = data_at_speed.omega.values
-    if omega_e.min() < w.min() * (1 - 1e-9) or omega_e.max() > w.max() * (1 + 1e-9):
+    lo, top = float(w.min()), float(w.max())
+    if omega_e.min() < lo * (1 - 1e-9) or (above_data == "refuse" and omega_e.max() > top * (1 + 1e-9)):
         raise ConfigError(f"rao: encounter frequencies {omega_e.min():.3g}..{omega_e.max():.3g} rad/s leave the "
-                          f"hydro data's {w.min():.3g}..{w.max():.3g} rad/s: narrow the frequency range")
+                          f"hydro data's {lo:.3g}..{top:.3g} rad/s: narrow the frequency range")
 
     def pairs(name):
         da = data_at_speed[name].sel(influenced_dof=list(DOFS), radiating_dof=list(DOFS))
         return np.asarray(da.values.real, dtype=float)
 
-    added = PchipInterpolator(w, pairs("added_mass"), axis=0)(omega_e)
-    damping = PchipInterpolator(w, pairs("radiation_damping"), axis=0)(omega_e)
+    inside = np.minimum(omega_e, top)
+    added = PchipInterpolator(w, pairs("added_mass"), axis=0)(inside)
+    damping = PchipInterpolator(w, pairs("radiation_damping"), axis=0)(inside)
     zeros = np.zeros((len(DOFS), len(DOFS)))
     a_inf = pairs("added_mass_inf")
     b_inf = pairs("damping_inf") if "damping_inf" in data_at_speed else zeros
     c_inf = pairs("stiffness_inf") if "stiffness_inf" in data_at_speed else zeros
+    ratio = (top / np.maximum(omega_e, top))[:, None, None]
+    added = a_inf + (added - a_inf) * ratio**ADDED_MASS_TAIL_POWER
+    damping = b_inf + (damping - b_inf) * ratio**DEFAULT_TAIL_POWER
     we = omega_e[:, None, None]
     return -we**2 * (added - a_inf) + 1j * we * (damping - b_inf) - c_inf
 
@@ -175,7 +185,7 @@ def natural_modes(vessel: Vessel, equilibrium: Equilibrium | None = None) -> lis
 
 
 def linear_rao(vessel: Vessel, omega: np.ndarray, hydro: HullHydrodynamics | None = None,
-               equilibrium: Equilibrium | None = None) -> xr.Dataset:
+               equilibrium: Equilibrium | None = None, above_data: str = "refuse") -> xr.Dataset:
     """First-order transfer functions of every channel in regular head waves, per unit amplitude.
 
     Parameters
@@ -183,6 +193,8 @@ def linear_rao(vessel: Vessel, omega: np.ndarray, hydro: HullHydrodynamics | Non
     vessel : the craft (its speed is ``operation.speed_kn``).
     omega : wave (earth-fixed) frequencies [rad/s].
     hydro, equilibrium : already loaded or solved, else read and solved here.
+    above_data : ``"tail"`` to continue the hull coefficients above the BEM data
+        (:func:`memory_impedance`), ``"refuse"`` to refuse those frequencies.
 
     Returns
     -------
@@ -190,7 +202,8 @@ def linear_rao(vessel: Vessel, omega: np.ndarray, hydro: HullHydrodynamics | Non
         Dims ``omega`` and ``complex`` (``re``, ``im``, as Capytaine stores complex
         values); one variable per channel: its complex amplitude per metre of wave
         amplitude, phase relative to the wave crest at the CG (``e^{+iω_e t}``).
-        Coordinates ``omega_e`` [rad/s] and ``wavenumber`` [rad/m]; the rest outputs
+        Coordinates ``omega_e`` [rad/s], ``wavenumber`` [rad/m] and ``hull_from_bem`` (False where
+        the hull coefficients are their tails); the rest outputs
         are the variables' ``mean`` attribute.
     """
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
@@ -209,7 +222,7 @@ def linear_rao(vessel: Vessel, omega: np.ndarray, hydro: HullHydrodynamics | Non
     layout = model.layout
     if hydro is not None:
         data = speed_corrected(hydro, speed)
-        impedance = memory_impedance(data, omega_e)
+        impedance = memory_impedance(data, omega_e, above_data)
         excitation = excitation_at(data, omega)
     else:
         impedance = np.zeros((omega.size, layout.n_dof, layout.n_dof), dtype=complex)
@@ -226,6 +239,8 @@ def linear_rao(vessel: Vessel, omega: np.ndarray, hydro: HullHydrodynamics | Non
         "omega": ("omega", omega, {"units": "rad/s", "long_name": "wave frequency"}),
         "omega_e": ("omega", omega_e, {"units": "rad/s", "long_name": "encounter frequency"}),
         "wavenumber": ("omega", k, {"units": "rad/m"}),
+        "hull_from_bem": ("omega", omega_e <= (float(data.omega.max()) if hydro is not None else np.inf) * (1 + 1e-9),
+                          {"long_name": "hull coefficients from the BEM data (else their assumed tails)"}),
     })
     ds.attrs.update(vessel=vessel.name, speed_kn=float(vessel.operation.speed_kn), model="linear",
                     description="linear frequency-domain model: the time loop's equations linearised about the "

@@ -79,16 +79,26 @@ class RaoCase:
     options: RaoOptions
 
 
-def case_result(case: RaoCase) -> dict:
-    """Run one case and analyse it (module-level: it runs in the worker processes)."""
+def _case_setup(case: RaoCase) -> tuple:
+    """The case's wave, its amplitude [m], encounter frequency [rad/s], window and duration [s]."""
     vessel, opt = case.vessel, case.options
     g = vessel.environment.g_m_s2
-    k = float(wavenumber(case.omega, g))
-    amplitude = case.steepness / k
+    amplitude = case.steepness / float(wavenumber(case.omega, g))
     sea = regular(2.0 * amplitude, 2.0 * math.pi / case.omega, g=g)
     omega_e = float(encounter_frequency(sea, vessel.speed_m_s)[0])
     window = opt.window_s(omega_e)
-    duration = opt.ramp_s + opt.settle_s + 2.0 * window
+    return sea, amplitude, omega_e, window, opt.ramp_s + opt.settle_s + 2.0 * window
+
+
+def case_duration(case: RaoCase) -> float:
+    """Simulated time of a case [s] (its cost, for the order the pool takes them in)."""
+    return _case_setup(case)[-1]
+
+
+def case_result(case: RaoCase) -> dict:
+    """Run one case and analyse it (module-level: it runs in the worker processes)."""
+    vessel, opt = case.vessel, case.options
+    sea, amplitude, omega_e, window, duration = _case_setup(case)
     run_options = RunOptions(duration_s=duration, dt_s=opt.dt_s, log_rate_hz=opt.log_rate_hz, ramp_s=opt.ramp_s,
                              radiation_memory=opt.radiation_memory, progress=False)
     result = simulate(vessel, sea, run_options)
@@ -120,11 +130,22 @@ def case_result(case: RaoCase) -> dict:
 
 
 def default_frequencies(vessel: Vessel, n: int = 30, omega_e_min: float = 0.3) -> np.ndarray:
-    """``n`` wave frequencies [rad/s] whose encounter frequencies span ``omega_e_min`` to the BEM data's top."""
+    """``n`` wave frequencies [rad/s] whose encounter frequencies span ``omega_e_min`` to the top.
+
+    The top is 1.5 × the cushion resonance (:func:`ses_sim.analysis.linear.natural_modes`),
+    or the BEM data's top if that is higher, but no higher than the encounter frequency
+    of the highest wave frequency the data have (what a run can carry).
+    """
+    from .linear import natural_modes
+
     g, u = vessel.environment.g_m_s2, vessel.speed_m_s
-    top = float(read_hull_data(vessel)[0].omega.max()) if vessel.hydro.enabled else 10.0
-    lo, hi = (max(omega_e_min, 1e-3), top)
-    omega_e = np.linspace(lo, hi, n)
+    modes = natural_modes(vessel)
+    cushion = max((m[0].imag for m in modes), default=0.0)
+    top = 1.5 * cushion
+    if vessel.hydro.enabled:
+        bem = float(read_hull_data(vessel)[0].omega.max())
+        top = min(max(top, bem), float(encounter_frequency_of(bem, u, g)))
+    omega_e = np.linspace(max(omega_e_min, 1e-3), top, n)
     return wave_frequency_of(omega_e, u, g)
 
 
@@ -176,7 +197,7 @@ def rao_set(vessel: Vessel, omega: np.ndarray, steepness: np.ndarray, options: R
                  hydro=hydro, equilibrium=equilibrium)
 
     results = run_cases(case_result, cases, workers=workers, progress=progress,
-                        description=f"{vessel.name} RAO", warm=warm)
+                        description=f"{vessel.name} RAO", warm=warm, cost=case_duration)
     return _dataset(vessel, omega, steepness, options, results, equilibrium.model.layout.channels)
 
 
