@@ -79,7 +79,7 @@ def main() -> None:
     same = bool(np.array_equal(serial.heave.values, parallel.heave.values, equal_nan=True))
     status = {s: int((parallel.status == s).sum()) for s in np.unique(parallel.status.values)}
     t0 = time.perf_counter()
-    linear_rao(vessel, omega)
+    linear_rao(vessel, omega, above_data="tail")
     t_linear = time.perf_counter() - t0
     agreement = {"0 kn": _agreement(0.0), "50 kn": _agreement(50.0),
                  "50 kn, above the BEM data (hull tails)": _agreement(50.0, tail=True)}
