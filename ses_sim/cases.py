@@ -1,6 +1,7 @@
 """Run many cases: a process pool that reuses the compiled code and the cached setup.
 
-The one way the project runs many cases (RAO sets, sweeps). Workers are forked
+The one way the project runs many cases (RAO sets, sweeps), on a local process pool or
+on a dask.distributed cluster. Workers are forked
 from a parent that has already compiled the craft's code and fitted its
 radiation (``warm``), so a case pays neither; where fork is not available they
 load both from the on-disk caches (:func:`ses_sim.assembly.cache_dir`).
@@ -61,7 +62,7 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
               progress: bool = True, description: str = "cases",
               on_result: Callable[[int, Any], None] | None = None,
               warm: Callable[[], None] | None = None,
-              cost: Callable[[Any], float] | None = None) -> list[Any]:
+              cost: Callable[[Any], float] | None = None, scheduler: str | None = None) -> list[Any]:
     """``[function(case) for case in cases]``, in parallel over processes.
 
     Parameters
@@ -77,6 +78,9 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
         forked workers inherit it.
     cost : an estimate of each case's run time (any unit): the costliest cases start first,
         so that no long case is left running alone at the end.
+    scheduler : run on a dask.distributed cluster instead: a scheduler address, or
+        ``"local"`` for a ``LocalCluster`` of ``workers`` processes (one thread each).
+        The workers load the compiled code and the fits from the on-disk caches.
 
     Returns
     -------
@@ -104,6 +108,10 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
     if warm is not None:
         warm()
     try:
+        order = sorted(range(len(cases)), key=lambda i: -cost(cases[i])) if cost else range(len(cases))
+        if scheduler is not None:
+            _run_on_dask(scheduler, workers, function, cases, order, done)
+            return results
         if workers == 1:
             for i, case in enumerate(cases):
                 done(i, _guarded(function, i, case))
@@ -112,7 +120,6 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
                                               else "spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=context,
                                  initializer=_one_thread_per_worker) as pool:
-            order = sorted(range(len(cases)), key=lambda i: -cost(cases[i])) if cost else range(len(cases))
             pending: dict[Future, int] = {pool.submit(_guarded, function, i, cases[i]): i for i in order}
             try:
                 while pending:
@@ -127,6 +134,31 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
     finally:
         if bar is not None:
             bar.close()
+
+
+def _run_on_dask(scheduler: str, workers: int, function, cases, order, done) -> None:
+    """The cases as dask futures, each result handed to ``done`` as it arrives."""
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler == "local":
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    try:
+        client.run(_one_thread_per_worker)
+        futures = {client.submit(_guarded, function, i, cases[i], pure=False): i for i in order}
+        try:
+            for future in as_completed(futures):
+                done(futures[future], future.result())
+        except BaseException:
+            client.cancel(list(futures))
+            raise
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def _bar(total: int, description: str):

@@ -24,6 +24,7 @@ Examples:
   ses-sim replay ses35.mcap                   replay a run in the Rerun viewer (--save out.rrd headless)
   ses-sim rao ses35 --steepness 0.01 0.05     RAOs from regular-wave runs and the linear model (--linear: it alone)
   ses-sim stats ses35.mcap                    spectra, significant values and ISO 2631 ride quality of a run
+  ses-sim sweep demo                          a sensitivity study (--list: the built-in ones; --resume continues)
   ses-sim hydro build ses35                   run the BEM (Capytaine) for the side hulls
   ses-sim hydro inspect ses35.hydro.nc        kernel quality report and a figure of A, B, K, the fit
 """
@@ -132,6 +133,20 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--no-linear", action="store_true", help="no linear prediction")
     st.add_argument("--png", type=Path, default=None, help="figure of the spectra (default: LOG_stats.png in the working folder)")
     st.add_argument("--nc", type=Path, default=None, help="also write the statistics as NetCDF")
+
+    sw = sub.add_parser("sweep", parents=[common], help="parameter sensitivity study: cases in parallel, a resumable store, indices",
+                        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                        description="Run a study file's cases (one-at-a-time, grid, fractional factorial, Morris or "
+                        "Sobol' through SALib) on all cores or a dask cluster, store one Parquet row per case as it "
+                        "finishes, and write the sensitivity indices with a report and a figure.")
+    sw.add_argument("study", nargs="?", default=None, help="a study .toml, or the name of a built-in study")
+    sw.add_argument("--list", action="store_true", help="list the built-in studies")
+    sw.add_argument("--store", type=Path, default=None, help="results folder (default: STUDY_study in the working folder)")
+    sw.add_argument("--resume", action="store_true", help="continue a store: run only the cases it has no row for")
+    sw.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="run on a dask.distributed scheduler at ADDRESS, or 'local' for a LocalCluster")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
 
     sub.add_parser("vessels", parents=[common], help="list the built-in vessels")
     s = sub.add_parser("show", parents=[common], help="print a vessel's config and its solved static equilibrium")
@@ -418,6 +433,47 @@ def _cmd_stats(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from concurrent.futures.process import BrokenProcessPool
+
+    from .errors import ConfigError
+    from .sweeps.report import indices, markdown_report, plot_indices
+    from .sweeps.runner import read_store, run_study
+    from .sweeps.study import builtin_studies, design_matrix, load_study
+
+    if args.list:
+        for name in builtin_studies():
+            print(f"{name:28s} {load_study(name).description}")
+        return 0
+    if args.study is None:
+        raise ConfigError("sweep: give a study file or a built-in study name (`ses-sim sweep --list`)")
+    check_ranges(args, {"--workers": (1, 1024)})
+    study = load_study(args.study)
+    store = args.store if args.store is not None else Path(f"{study.name}_study")
+    if store.exists() and not store.is_dir():
+        raise ConfigError(f"--store: {store} is a file: give a folder")
+    n_cases = len(design_matrix(study))
+    try:
+        table = run_study(study, store, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
+                          progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"ses-sim: interrupted: {len(read_store(store))} of {n_cases} cases are stored in {store}; "
+              f"`ses-sim sweep {args.study} --store {store} --resume` runs the rest", file=sys.stderr)
+        return 130
+    except BrokenProcessPool:
+        raise ConfigError(f"sweep: a worker process died: {len(read_store(store))} of {n_cases} cases are stored in "
+                          f"{store}; `--resume` runs the rest") from None
+    result = indices(study, table)
+    figure = plot_indices(study, result, store / "indices.png")
+    report = store / "report.md"
+    report.write_text(markdown_report(study, table, result, figure))
+    status = table["status"].value_counts().to_dict()
+    print(f"{study.name}: {len(table)} of {n_cases} cases stored in {store} "
+          f"({', '.join(f'{n} {k}' for k, n in status.items())})")
+    print(f"written: {report}" + (f", {figure}" if figure is not None else ""))
+    return 0
+
+
 def _cmd_replay(args) -> int:
     from .errors import ConfigError
     from .replay import default_mode, replay
@@ -519,7 +575,7 @@ def main(argv: list[str] | None = None) -> int:
 
     _configure_logging(args)
     commands = {"run": _cmd_run, "vessels": _cmd_vessels, "show": _cmd_show, "hydro": _cmd_hydro,
-                "replay": _cmd_replay, "rao": _cmd_rao, "stats": _cmd_stats}
+                "replay": _cmd_replay, "rao": _cmd_rao, "stats": _cmd_stats, "sweep": _cmd_sweep}
     try:
         return commands[args.command](args)
     except BrokenPipeError:  # `ses-sim show ses35 | head`: the reader has all it wants

@@ -86,6 +86,9 @@ class Hydro(_Strict):
         "state-space", description="radiation memory: a fitted state-space model (fast) or direct convolution")
     state_space_tolerance: Annotated[float, Field(gt=0, lt=0.5)] = Field(
         0.005, description="largest error of the fitted A(ω), B(ω), as a fraction of each pair's peak")
+    draft_tolerance_m: Annotated[float, Field(ge=0.0, le=1.0)] = Field(
+        0.01, description="how far the equilibrium draft may lie from the draft the hydro file was built at; "
+        "within it the file's coefficients are used as they are (a study that moves the sinkage may widen it)")
     kernel_duration_s: Annotated[float, Field(gt=0, le=600.0)] = 20.0
     panel_size_m: Annotated[float, Field(gt=0, le=10.0)] = 0.25
     omega_min_rad_s: Annotated[float, Field(gt=0, le=100.0)] = 0.1

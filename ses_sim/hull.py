@@ -32,8 +32,7 @@ from .waves import WaveComponents
 LOG = logging.getLogger(__name__)
 
 DOFS = ("Heave", "Pitch")
-#: how far the hydro file's draft and trim may differ from the solved equilibrium
-DRAFT_TOLERANCE_M = 0.01
+#: how far the hydro file's trim may differ from the solved equilibrium (the draft: hydro.draft_tolerance_m)
 TRIM_TOLERANCE_RAD = np.radians(0.05)
 #: highest order of each pair's state-space radiation fit
 FIT_MAX_ORDER = 32
@@ -111,11 +110,13 @@ def check_hydro_matches(ds: xr.Dataset, vessel: Vessel, equilibrium: Equilibrium
                                  f"{expected:g}: rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`")
     draft = float(ds.attrs.get("draft_m", np.nan))
     trim = float(ds.attrs.get("trim_rad", np.nan))
-    if not (abs(draft - equilibrium.draft_m) <= DRAFT_TOLERANCE_M and abs(trim - equilibrium.trim_rad) <= TRIM_TOLERANCE_RAD):
+    if not (abs(draft - equilibrium.draft_m) <= vessel.hydro.draft_tolerance_m
+            and abs(trim - equilibrium.trim_rad) <= TRIM_TOLERANCE_RAD):
         raise HydroDataError(
             f"hydro.file: {source} was built at draft {draft:.3f} m, trim {np.degrees(trim):.3f} deg but the "
             f"equilibrium is at draft {equilibrium.draft_m:.3f} m, trim {np.degrees(equilibrium.trim_rad):.3f} deg: "
-            f"rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`"
+            f"rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`, or accept the file's "
+            f"coefficients at this draft with a larger hydro.draft_tolerance_m (now {vessel.hydro.draft_tolerance_m:g})"
         )
 
 
