@@ -1,0 +1,175 @@
+"""Sensitivity studies: indices through the pipeline, resume after a kill, determinism across
+backends, failing cases, and bad study files."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ses_sim.sweeps.report import indices
+from ses_sim.sweeps.runner import read_store, run_study
+from ses_sim.sweeps.study import Design, Output, Parameter, Study, load_study, study_cases
+
+#: Ishigami function (a = 7, b = 0.1) on [-π, π]³: analytic first-order and total Sobol'
+#: indices (Ishigami & Homma 1990; Saltelli et al. 2008, Global Sensitivity Analysis)
+ISHIGAMI_S1 = (0.3139, 0.4424, 0.0)
+ISHIGAMI_ST = (0.5576, 0.4424, 0.2437)
+
+
+def ishigami(study, case, log_dir=None):
+    x1, x2, x3 = (v for _, v in case.values)
+    return {"status": "completed", "message": "", "y": math.sin(x1) + 7.0 * math.sin(x2) ** 2
+            + 0.1 * x3**4 * math.sin(x1)}
+
+
+def _ishigami_study(n: int) -> Study:
+    bounds = [-math.pi, math.pi]
+    return Study(name="ishigami", parameters=[Parameter(path=f"x{i}", range=bounds) for i in (1, 2, 3)],
+                 outputs=[Output(name="y", statistic="mean", channel="y")],
+                 design=Design(method="sobol", n=n, seed=3))
+
+
+def test_sobol_indices_of_the_ishigami_function_through_the_study_pipeline(tmp_path):
+    study = _ishigami_study(1024)
+    table = run_study(study, tmp_path / "store", workers=1, progress=False, model=ishigami)
+    assert len(table) == 1024 * 5 and (table.status == "completed").all()
+    r = indices(study, table)["y"]
+    # tolerance 0.03 at N = 1024 (5120 runs); the reported 95 % intervals hold the true values
+    assert np.allclose(r["S1"], ISHIGAMI_S1, atol=0.03), r["S1"]
+    assert np.allclose(r["ST"], ISHIGAMI_ST, atol=0.03), r["ST"]
+    assert np.all(np.abs(np.array(r["S1"]) - ISHIGAMI_S1) <= np.array(r["S1_conf"]))
+    assert np.all(np.abs(np.array(r["ST"]) - ISHIGAMI_ST) <= np.array(r["ST_conf"]))
+
+
+def _study_file(tmp_path: Path, body: str, name: str = "s.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(body)
+    return path
+
+
+SMALL_STUDY = """
+name = "small"
+vessel = "ses35"
+[overrides]
+"hydro.draft_tolerance_m" = 0.05
+[sea]
+kind = "jonswap"
+hs_m = 0.4
+[run]
+duration_s = 20.0
+log_rate_hz = 20.0
+ramp_s = 5.0
+analyse_after_s = 8.0
+[design]
+method = "grid"
+[[parameters]]
+path = "stern_seal.c_d"
+levels = [0.8, 0.9, 1.0]
+[[parameters]]
+path = "sea.hs_m"
+levels = [0.3, 0.4, 0.5, 0.6]
+[[outputs]]
+name = "rms_acc_cg"
+statistic = "rms"
+channel = "acc_cg"
+[[outputs]]
+name = "wk_bow"
+statistic = "iso_wk_rms"
+channel = "acc_at_12.0"
+[[outputs]]
+name = "status"
+statistic = "status"
+"""
+
+
+def _cli(*args, cwd, **kw):
+    return subprocess.Popen([sys.executable, "-m", "ses_sim", *args], cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kw)
+
+
+def _columns(table):
+    return table[["key", "index", "stern_seal.c_d", "sea.hs_m", "rms_acc_cg", "wk_bow", "status"]]
+
+
+def test_a_killed_study_resumes_without_recomputing_and_ends_as_an_uninterrupted_one(tmp_path):
+    study_file = _study_file(tmp_path, SMALL_STUDY)
+    store = tmp_path / "store"
+    proc = _cli("sweep", str(study_file), "--store", str(store), "--workers", "1", "--quiet", cwd=tmp_path,
+                start_new_session=True)
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and len(list((store / "cases").glob("*.parquet"))) < 3:
+        time.sleep(0.02)
+        assert proc.poll() is None, proc.communicate()
+    os.killpg(proc.pid, signal.SIGKILL)  # the driver dies without a chance to clean up
+    proc.wait()
+    kept = {f.name: f.stat().st_mtime_ns for f in (store / "cases").glob("*.parquet")}
+    assert 3 <= len(kept) < 12
+    resumed = _cli("sweep", str(study_file), "--store", str(store), "--resume", "--workers", "2", "--quiet",
+                   cwd=tmp_path)
+    out, err = resumed.communicate(timeout=600)
+    assert resumed.returncode == 0, err
+    # nothing that finished ran again: its row file is the one written before the kill
+    assert all((store / "cases" / name).stat().st_mtime_ns == mtime for name, mtime in kept.items())
+    table = read_store(store)
+    assert len(table) == 12 and (table.status == "completed").all()
+    clean = run_study(load_study(study_file), tmp_path / "clean", workers=1, progress=False)
+    assert _columns(table).equals(_columns(clean))
+    assert (store / "report.md").read_text().count("rms_acc_cg") >= 1
+
+
+def test_the_same_study_gives_the_same_table_on_every_backend(tmp_path):
+    study = load_study(_study_file(tmp_path, SMALL_STUDY))
+    one = run_study(study, tmp_path / "one", workers=1, progress=False)
+    two = run_study(study, tmp_path / "two", workers=2, progress=False)
+    dask = run_study(study, tmp_path / "dask", workers=2, scheduler="local", progress=False)
+    assert _columns(one).equals(_columns(two)) and _columns(one).equals(_columns(dask))
+    # the keys are those of the resolved cases: a case differing in one value is another case
+    assert one.key.is_unique and len(one) == 12
+    assert set(one.key) == {c.key for c in study_cases(study)}
+
+
+def test_a_failing_case_is_recorded_with_its_error_and_the_study_completes(tmp_path):
+    body = SMALL_STUDY.replace('path = "stern_seal.c_d"\nlevels = [0.8, 0.9, 1.0]',
+                               'path = "mass.zg_m"\nlevels = [1.8, 20.0]')
+    table = run_study(load_study(_study_file(tmp_path, body)), tmp_path / "store", workers=2, progress=False)
+    assert len(table) == 8
+    bad = table[table["mass.zg_m"] == 20.0]
+    assert (bad.status == "failed").all() and bad.message.str.contains("statically unstable in pitch").all()
+    assert bad.rms_acc_cg.isna().all() and (table[table["mass.zg_m"] == 1.8].status == "completed").all()
+    r = indices(load_study(_study_file(tmp_path, body)), table)
+    assert r["rms_acc_cg"] == {"failed": 4}
+
+
+@pytest.mark.parametrize("change, needle", [
+    (('path = "stern_seal.c_d"', 'path = "stern_seal.c_dd"'), "stern_seal.c_dd is not a value of the vessel config"),
+    (("levels = [0.8, 0.9, 1.0]", "levels = [0.8, 5.0]"), "stern_seal.c_d = 5.0"),
+    (('channel = "acc_cg"', 'channel = "acc_cgg"'), "'acc_cgg' is not a channel"),
+    (('statistic = "rms"', 'statistic = "rmss"'), "outputs.0.statistic"),
+    (('path = "sea.hs_m"', 'path = "sea.hss"'), "sea.hss is not a sea setting"),
+])
+def test_bad_study_files_are_refused_in_one_line(tmp_path, change, needle):
+    path = _study_file(tmp_path, SMALL_STUDY.replace(*change))
+    proc = _cli("sweep", str(path), "--store", str(tmp_path / "x"), cwd=tmp_path)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1 and needle in err, err
+    assert not (tmp_path / "x").exists()
+
+
+def test_built_in_studies_load_and_the_demo_is_small():
+    from ses_sim.sweeps.study import builtin_studies, design_matrix
+
+    names = builtin_studies()
+    assert "demo" in names
+    for name in names:
+        load_study(name)  # each is checked like a user's file
+    demo = load_study("demo")
+    assert len(design_matrix(demo)) <= 20 and demo.run.duration_s <= 30.0
