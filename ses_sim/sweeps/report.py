@@ -19,7 +19,8 @@ def indices(study: Study, table) -> dict[str, dict]:
     - ``morris``: μ, μ*, σ and the μ* confidence half-width;
     - ``ff``: main effects;
     - ``oat``: each parameter's output at its lowest and highest level, against the base case;
-    - ``grid``: the mean output at each level of each parameter (response curves).
+    - ``grid``: response curves, the output against the first parameter for each
+      combination of the others' levels.
 
     Indices need every case of the design: an output with failed cases gets
     ``{"failed": n}`` instead (the cases are in the table with their messages).
@@ -59,10 +60,15 @@ def indices(study: Study, table) -> dict[str, dict]:
                 hi.append(vals[-1][1])
             out[o.name] = {"base": float(base), "at_low": lo, "at_high": hi}
         else:
+            # response curves: the output against the first parameter, one curve per
+            # combination of the others' levels (an RAO curve per configuration)
             curves = []
-            for j in range(len(problem["names"])):
-                levels = np.unique(x[:, j])
-                curves.append({"levels": levels.tolist(), "mean": [float(np.mean(y[x[:, j] == v])) for v in levels]})
+            others = [tuple(row) for row in x[:, 1:]]
+            for combo in dict.fromkeys(others):
+                rows = [i for i, o_ in enumerate(others) if o_ == combo]
+                rows.sort(key=lambda i: x[i, 0])
+                curves.append({"at": dict(zip(problem["names"][1:], combo)), "levels": x[rows, 0].tolist(),
+                               "values": y[rows].tolist()})
             out[o.name] = {"curves": curves}
     return out
 
@@ -107,13 +113,12 @@ def plot_indices(study: Study, result: dict, path: str | Path) -> Path | None:
             ax.set_yticks(y, names)
             ax.set_xlabel("main effect")
         else:
-            for k, c in enumerate(r["curves"]):
-                lv = np.array(c["levels"])
-                span = lv.max() - lv.min()
-                ax.plot((lv - lv.min()) / (span if span else 1.0), c["mean"], "o-", label=names[k])
-            ax.set_xlabel("level (0 = lowest, 1 = highest)")
-            ax.set_ylabel(f"mean {o.name}")
-            ax.legend(fontsize=8)
+            for c in r["curves"]:
+                label = ", ".join(f"{k} = {v:g}" for k, v in c["at"].items()) or o.name
+                ax.plot(c["levels"], c["values"], "o-", label=label)
+            ax.set_xlabel(names[0])
+            ax.set_ylabel(o.name)
+            ax.legend(fontsize=7)
         ax.set_title(f"{o.name}: {o.statistic} of {o.channel}", fontsize=10)
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"study {study.name} ({method})")
@@ -155,8 +160,12 @@ def markdown_report(study: Study, table, result: dict, figure: Path | None) -> s
                       "|---|---|---|"]
             lines += [f"| {n} | {r['at_low'][k]:.4g} | {r['at_high'][k]:.4g} |" for k, n in enumerate(names)]
         else:
-            for k, c in enumerate(r["curves"]):
-                lines += [f"- {names[k]}: " + ", ".join(f"{lv:g} → {m:.4g}" for lv, m in zip(c["levels"], c["mean"]))]
+            lines += [f"| {', '.join(names[1:]) or '-'} | " + " | ".join(f"{names[0]} = {v:g}" for v in
+                                                                      r["curves"][0]["levels"]) + " |",
+                      "|---|" + "---|" * len(r["curves"][0]["levels"])]
+            for c in r["curves"]:
+                at = ", ".join(f"{v:g}" for v in c["at"].values()) or "-"
+                lines.append(f"| {at} | " + " | ".join(f"{v:.4g}" for v in c["values"]) + " |")
         lines.append("")
     failed = table[table["status"] != "completed"] if len(table) else table
     if len(failed):

@@ -145,7 +145,10 @@ def _write_row(store: Path, row: dict) -> None:
 
 def run_study(study: Study, store: str | Path, workers: int | None = None, scheduler: str | None = None,
               resume: bool = False, progress: bool = True, model: Callable | None = None):
-    """Run every case of ``study`` not yet in ``store``; return the table (:func:`read_store`).
+    """Run every case of ``study`` not yet in ``store``; return the study's table, in design order.
+
+    A row counts as done when its key is the key of one of the study's cases: rows of
+    other code or of another study stay in the store and are left out of the table.
 
     Parameters
     ----------
@@ -206,4 +209,9 @@ def run_study(study: Study, store: str | Path, workers: int | None = None, sched
     cost = (lambda c: 1.0) if model is not None else None
     run_cases(function, todo, workers=workers, progress=progress, description=study.name, on_result=stored,
               scheduler=scheduler, cost=cost, warm=warm)
-    return read_store(store)
+    table = read_store(store)
+    current = table["key"].isin({c.key for c in cases}) if len(table) else []
+    if len(table) and not current.all():
+        LOG.warning("%s: %d rows of the store belong to other cases (another code version or study): kept, "
+                    "not used", store, int((~current).sum()))
+    return table[current].reset_index(drop=True) if len(table) else table

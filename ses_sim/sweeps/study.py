@@ -276,7 +276,7 @@ def design_matrix(study: Study) -> np.ndarray:
     rows = [base]
     for j, lv in enumerate(levels):
         for v in lv:
-            if v != base[j]:
+            if not math.isclose(v, base[j], rel_tol=1e-12):
                 rows.append(base[:j] + [float(v)] + base[j + 1:])
     return np.array(rows, dtype=float)
 
