@@ -1,8 +1,9 @@
-"""A 1,000-case Morris study of 300 s ses35 runs in the default sea: wall time, parallel
+"""A 1,000-case Sobol' study of 300 s ses35 runs in the default sea: wall time, parallel
 efficiency, the dask LocalCluster's overhead, and where a case's time goes.
 
-* The whole study (4 parameters, 200 trajectories = 1,000 cases) on the local pool
-  with 2 workers (goal: ≤ 90 s on 2 cores).
+* The whole study (3 parameters, Saltelli N = 200: 200 (3 + 2) = 1,000 distinct cases;
+  a Morris design would repeat grid points, which the store runs once) on the local
+  pool with 2 workers (goal: ≤ 90 s on 2 cores).
 * On its first 200 cases, run side by side: 1 worker (in this process, one BLAS thread),
   2 workers, and a dask ``LocalCluster`` of 2 single-threaded worker processes:
   the parallel efficiency ``t(1) / (2 t(2))`` (goal ≥ 90 %) and the dask/pool ratio.
@@ -13,7 +14,7 @@ Results go to ``benchmarks/results/bench_sweep.{json,md}``.
 
 Usage::
 
-    PYTHONPATH=. python benchmarks/bench_sweep.py        # about 8 min on 2 cores
+    PYTHONPATH=. python benchmarks/bench_sweep.py        # about 5 min on 2 cores
 """
 
 from __future__ import annotations
@@ -29,21 +30,21 @@ from threadpoolctl import threadpool_limits
 sys.path.insert(0, str(Path(__file__).parent))
 from common import machine_info, write_results  # noqa: E402
 
+from ses_sim.sweeps.report import indices  # noqa: E402
 from ses_sim.sweeps.runner import run_study  # noqa: E402
 from ses_sim.sweeps.study import Design, Output, Parameter, RunSpec, SeaSpec, Study, design_matrix  # noqa: E402
 
 SUBSET = 200
 
 
-def study(n_trajectories: int) -> Study:
+def study(n_base: int) -> Study:
     return Study(
         name="bench", vessel="ses35", overrides={"hydro.draft_tolerance_m": 0.05},
         sea=SeaSpec(kind="jonswap", hs_m=0.5, tp_s=6.0, seed=1),
         run=RunSpec(duration_s=300.0, log_rate_hz=20.0, ramp_s=10.0, analyse_after_s=20.0),
-        design=Design(method="morris", n=n_trajectories, levels=4, seed=2),
+        design=Design(method="sobol", n=n_base, seed=2),
         parameters=[Parameter(path="fans.0.dq_dp_m3_s_pa", range=[-0.02, -0.008]),
                     Parameter(path="stern_seal.c_d", range=[0.8, 1.0]),
-                    Parameter(path="bow_seal.edge_height_m", range=[0.12, 0.16]),
                     Parameter(path="sea.hs_m", range=[0.3, 0.6])],
         outputs=[Output(name="rms_acc_cg", statistic="rms", channel="acc_cg"),
                  Output(name="wk_cg", statistic="iso_wk_rms", channel="acc_cg"),
@@ -74,13 +75,15 @@ def main() -> None:
     split = {k: float(table[f"time_{k}_s"].mean()) for k in ("setup", "integration", "analysis")}
     split["case"] = float(table["time_case_s"].mean())
     status = {str(k): int(v) for k, v in table["status"].value_counts().items()}
+    result = indices(whole, table)["rms_acc_cg"]
     efficiency = t1 / (2.0 * t2)
     res = {"machine": machine_info(), "cases": n_whole, "wall_2_workers_s": t_whole, "status": status,
            "subset_cases": n_subset, "subset_1_worker_s": t1, "subset_2_workers_s": t2, "subset_dask_s": t_dask,
-           "efficiency": efficiency, "dask_over_pool": t_dask / t2, "per_case_s": split}
+           "efficiency": efficiency, "dask_over_pool": t_dask / t2, "per_case_s": split,
+           "indices_rms_acc_cg": result}
     lines = [
-        "# A 1,000-case Morris study of 300 s ses35 runs", "",
-        f"4 parameters (lift-fan slope, stern-seal c_d, bow-seal height, Hs), 200 trajectories: {n_whole} cases "
+        "# A 1,000-case Sobol' study of 300 s ses35 runs", "",
+        f"3 parameters (lift-fan slope, stern-seal c_d, Hs), Saltelli N = 200: {n_whole} distinct cases "
         f"of 300 s in the default JONSWAP sea (Hs 0.3–0.6 m, Tp 6 s) at 50 kn, log 20 Hz, outputs RMS and "
         f"W_k RMS of the CG acceleration and the sinkage. Machine: {res['machine']['cpus']} CPUs (shared), commit "
         f"{res['machine']['git_commit'][:10]}{' (dirty tree)' if res['machine']['git_dirty'] else ''}.", "",
@@ -92,7 +95,10 @@ def main() -> None:
         f"| parallel efficiency 1 → 2 workers | **{efficiency:.0%}** | ≥ 90 %: "
         f"{'met' if efficiency >= 0.9 else 'not met'} |",
         f"| dask LocalCluster / local pool | ×{t_dask / t2:.2f} | |", "",
-        f"Case status: {status}.", "",
+        f"Case status: {status}. Sobol' indices of the RMS CG acceleration: "
+        + ", ".join(f"{p.path} S1 {a:.2f} ± {b:.2f}, ST {c:.2f} ± {d:.2f}" for p, a, b, c, d in zip(
+            whole.parameters, result.get("S1", []), result.get("S1_conf", []), result.get("ST", []),
+            result.get("ST_conf", []))) + ".", "",
         "Time per case (mean over the whole study, in the workers):", "",
         "| setup | integration | analysis | whole case |", "|---|---|---|---|",
         f"| {split['setup'] * 1e3:.0f} ms | {split['integration'] * 1e3:.0f} ms | {split['analysis'] * 1e3:.0f} ms | "

@@ -63,6 +63,8 @@ class HullHydrodynamics:
 _READ: dict[tuple, tuple[xr.Dataset, str]] = {}
 #: fitted state-space systems of this process: fit key (:func:`cached_fit`) -> system matrix
 _FITS: dict[tuple, np.ndarray] = {}
+#: hull data at forward speed made in this process: (file sha256, speed) -> dataset
+_AT_SPEED: dict[tuple, xr.Dataset] = {}
 
 
 def read_hull_data(vessel: Vessel) -> tuple[xr.Dataset, str]:
@@ -245,16 +247,20 @@ def speed_corrected(hydro: HullHydrodynamics, speed_m_s: float) -> xr.Dataset:
     """The hull data at forward speed: A(ω_e; U), B(ω_e; U), B∞(U), C∞(U) and X(ω; U) (STF terms).
 
     The zero-speed data themselves at ``speed_m_s == 0``
-    (:func:`ses_sim.hydro.forward_speed.apply_forward_speed`).
+    (:func:`ses_sim.hydro.forward_speed.apply_forward_speed`); made once per file and speed
+    in a process, each caller gets a copy.
     """
     from .hydro.forward_speed import apply_forward_speed
 
     if speed_m_s <= 0.0:
         return hydro.data
-    try:
-        return apply_forward_speed(hydro.data, speed_m_s)
-    except ValueError as err:
-        raise HydroDataError(f"hydro.file: {hydro.source}: {str(err).splitlines()[0]}") from None
+    key = (hydro.sha256, float(speed_m_s))
+    if key not in _AT_SPEED:
+        try:
+            _AT_SPEED[key] = apply_forward_speed(hydro.data, speed_m_s)
+        except ValueError as err:
+            raise HydroDataError(f"hydro.file: {hydro.source}: {str(err).splitlines()[0]}") from None
+    return _AT_SPEED[key].copy(deep=True)
 
 
 def attach_hydrodynamics(

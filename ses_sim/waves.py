@@ -409,7 +409,12 @@ def spectrum_statistics(spectrum: str, hs_m: float, tp_s: float, gamma: float = 
 # --------------------------------------------------------------------------
 def default_frequency_range(spectrum: str, tp_s: float, gamma: float = 3.3) -> tuple[float, float]:
     """The (ω_min, ω_max) [rad/s] :func:`irregular` uses when none is given."""
-    s_of_w, _ = spectrum_function(spectrum, 1.0, tp_s, gamma)
+    return _range_of(spectrum, 1.0, tp_s, gamma)
+
+
+@functools.lru_cache(maxsize=256)  # a pure function of four numbers; its quadratures cost ~50 ms
+def _range_of(spectrum: str, hs_m: float, tp_s: float, gamma: float) -> tuple[float, float]:
+    s_of_w, _ = spectrum_function(spectrum, hs_m, tp_s, gamma)
     return _default_range(s_of_w, 2.0 * math.pi / tp_s)
 
 
@@ -509,7 +514,7 @@ def irregular(spectrum: str, hs_m: float, tp_s: float, gamma: float = 3.3, seed:
     hs_shape = hs_m if hs_m > 0.0 else 1.0
     s_of_w, kind = spectrum_function(spectrum, hs_shape, tp_s, gamma)
     wp = 2.0 * math.pi / tp_s
-    lo_default, hi_default = _default_range(s_of_w, wp)
+    lo_default, hi_default = _range_of(spectrum, hs_shape, tp_s, gamma)
     w_lo = lo_default if omega_min is None else float(omega_min)
     w_hi = hi_default if omega_max is None else float(omega_max)
     if not 0.0 < w_lo < w_hi:

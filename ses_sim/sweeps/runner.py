@@ -124,7 +124,7 @@ def store_rows(store: Path) -> dict[str, dict]:
 
 
 def read_store(store: str | Path):
-    """The study's table (pandas), one row per finished case, in design order."""
+    """Every row of a store (pandas), one per stored case key, by design index."""
     import pandas as pd
 
     rows = list(store_rows(Path(store)).values())
@@ -176,7 +176,8 @@ def run_study(study: Study, store: str | Path, workers: int | None = None, sched
     if study.run.keep_logs and model is None:
         log_dir = str(store / "logs")
         Path(log_dir).mkdir(exist_ok=True)
-    todo = [c for c in cases if c.key not in done]
+    # a design may hold the same point twice (Morris trajectories share grid points): one run each
+    todo = list({c.key: c for c in cases if c.key not in done}.values())
     LOG.info("%s: %d cases, %d already stored, %d to run", study.name, len(cases), len(cases) - len(todo), len(todo))
     names = [p.path for p in study.parameters]
 
@@ -209,9 +210,22 @@ def run_study(study: Study, store: str | Path, workers: int | None = None, sched
     cost = (lambda c: 1.0) if model is not None else None
     run_cases(function, todo, workers=workers, progress=progress, description=study.name, on_result=stored,
               scheduler=scheduler, cost=cost, warm=warm)
-    table = read_store(store)
-    current = table["key"].isin({c.key for c in cases}) if len(table) else []
-    if len(table) and not current.all():
+    return study_table(study, store, cases)
+
+
+def study_table(study: Study, store: str | Path, cases: list[StudyCase] | None = None):
+    """The study's table from a store: one row per case of the design, in design order.
+
+    A point the design holds twice shares one stored row. Rows of other keys (another
+    code version or study) stay in the store and are left out, with a warning.
+    """
+    import pandas as pd
+
+    cases = study_cases(study) if cases is None else cases
+    rows = store_rows(Path(store))
+    keys = {c.key for c in cases}
+    other = sum(1 for k in rows if k not in keys)
+    if other:
         LOG.warning("%s: %d rows of the store belong to other cases (another code version or study): kept, "
-                    "not used", store, int((~current).sum()))
-    return table[current].reset_index(drop=True) if len(table) else table
+                    "not used", store, other)
+    return pd.DataFrame([{**rows[c.key], "index": c.index} for c in cases if c.key in rows])
