@@ -38,6 +38,27 @@ def _source_tree_subpackages() -> None:
 
 _source_tree_subpackages()
 
+
+def _numba_cache_outside_an_installed_package() -> None:
+    """Send numba's ``cache=True`` files to the user cache when the package is installed.
+
+    numba writes them beside the sources by default, i.e. into ``site-packages/ses_sim``;
+    no command may write into the installed package. A source tree (a ``pyproject.toml``
+    beside the package) keeps numba's default, and ``NUMBA_CACHE_DIR`` set by the user wins.
+    """
+    import os
+
+    from .paths import cache_dir
+
+    if "NUMBA_CACHE_DIR" in os.environ or (_Path(__file__).resolve().parent.parent / "pyproject.toml").is_file():
+        return
+    os.environ["NUMBA_CACHE_DIR"] = str(cache_dir() / "numba")
+    if "numba" in _sys.modules:  # imported before us: it has read its config already
+        _sys.modules["numba"].core.config.reload_config()
+
+
+_numba_cache_outside_an_installed_package()
+
 # the entry points are imported on first use, so that ``ses-sim vessels`` or a
 # module of the package alone does not pay for numba, xarray and SciPy
 _ENTRY_POINTS = {

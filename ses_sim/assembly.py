@@ -35,6 +35,7 @@ import numba
 import numpy as np
 
 from . import integrator
+from .paths import cache_dir  # noqa: F401  (part of this module's interface)
 from .subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, WaveTerm
 
 logger = logging.getLogger(__name__)
@@ -323,18 +324,6 @@ def generate_source(layout: Layout) -> str:
 
 
 # --- the compile cache -------------------------------------------------------------
-def cache_dir() -> Path:
-    """Where generated modules and their numba caches live (never inside the package).
-
-    ``SES_SIM_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/ses-sim`` or ``~/.cache/ses-sim``.
-    """
-    env = os.environ.get("SES_SIM_CACHE_DIR")
-    if env:
-        return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "ses-sim"
-
-
 #: each source file's hash as this process first read it: the code it runs is the code
 #: it imported, so a file edited on disk later must not rename what this process compiles
 _FILE_HASHES: dict[Path, bytes] = {}

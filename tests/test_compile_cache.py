@@ -109,7 +109,7 @@ def _run_child(root: Path) -> dict:
     # sys.meta_path after the PathFinder, so PYTHONPATH wins over it (asserted below)
     env["PYTHONPATH"] = str(root)
     env["SES_SIM_CACHE_DIR"] = str(root / "cache")
-    env.pop("NUMBA_CACHE_DIR", None)  # numba's caches beside the sources, as for a user
+    env.pop("NUMBA_CACHE_DIR", None)  # numba's default, as for a user
     env.pop("NUMBA_DISABLE_JIT", None)
     proc = subprocess.run([sys.executable, str(script)], cwd=root, env=env, capture_output=True, text=True,
                           timeout=600)
@@ -122,7 +122,12 @@ def _run_child(root: Path) -> dict:
         assert Path(path).resolve().is_relative_to(root.resolve()), f"{name} imported from {path}, not the copy"
     generated = Path(out["generated"]["file"]).resolve()
     assert generated.parent == (root / "cache" / "generated").resolve(), generated
-    assert Path(out["numba"]["cache_path"]).resolve() == generated.parent / "__pycache__"
+    # numba's own cache files go to the user cache too: an installed package (no
+    # pyproject.toml beside it, like this copy) is never written into
+    assert Path(out["numba"]["cache_path"]).resolve().is_relative_to((root / "cache").resolve())
+    for pkg in PACKAGES:
+        written = [p.name for p in (root / pkg).rglob("*") if p.suffix in (".nbi", ".nbc")]
+        assert not written, f"numba wrote into the package {pkg}: {written[:3]}"
     return out
 
 
@@ -132,8 +137,7 @@ def _generated_files(root: Path) -> list[str]:
 
 def _numba_cache_files(root: Path, module_file: str) -> list[str]:
     stem = Path(module_file).stem
-    return sorted(p.name for p in (root / "cache" / "generated" / "__pycache__").glob(f"{stem}.evaluate-*")
-                  if p.suffix in (".nbi", ".nbc"))
+    return sorted(p.name for p in (root / "cache").rglob(f"{stem}.evaluate-*") if p.suffix in (".nbi", ".nbc"))
 
 
 def _edit(path: Path, old: str, new: str) -> None:
