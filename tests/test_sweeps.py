@@ -173,3 +173,46 @@ def test_built_in_studies_load_and_the_demo_is_small():
         load_study(name)  # each is checked like a user's file
     demo = load_study("demo")
     assert len(design_matrix(demo)) <= 20 and demo.run.duration_s <= 30.0
+
+
+def dies_once(study, case, log_dir=None):
+    """An analytic case whose worker is killed the first time case 5 runs (a marker file says so)."""
+    marker = Path(os.environ["SES_SIM_TEST_MARKER"])
+    if case.index == 5 and not marker.exists():
+        marker.write_text("killed")
+        os.kill(os.getpid(), signal.SIGKILL)
+    return ishigami(study, case)
+
+
+def test_a_killed_worker_stops_the_study_and_resume_finishes_it(tmp_path, monkeypatch):
+    from concurrent.futures.process import BrokenProcessPool
+
+    monkeypatch.setenv("SES_SIM_TEST_MARKER", str(tmp_path / "marker"))
+    study = _ishigami_study(8)  # 40 cases
+    with pytest.raises(BrokenProcessPool):
+        run_study(study, tmp_path / "store", workers=2, progress=False, model=dies_once)
+    stored = read_store(tmp_path / "store")
+    assert 0 < len(stored) < 40 and 5 not in set(stored["index"])
+    table = run_study(study, tmp_path / "store", workers=2, progress=False, model=dies_once, resume=True)
+    assert len(table) == 40 and list(table["index"]) == list(range(40))
+    clean = run_study(study, tmp_path / "clean", workers=1, progress=False, model=ishigami)
+    assert np.array_equal(table.y.values, clean.y.values)
+
+
+def test_ctrl_c_keeps_the_finished_cases_and_says_how_to_resume(tmp_path):
+    study_file = _study_file(tmp_path, SMALL_STUDY)
+    store = tmp_path / "store"
+    proc = _cli("sweep", str(study_file), "--store", str(store), "--workers", "2", "--quiet", cwd=tmp_path,
+                start_new_session=True)
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and len(list((store / "cases").glob("*.parquet"))) < 2:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the driver and its workers
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "--resume" in err and "Traceback" not in err, err
+    kept = len(list((store / "cases").glob("*.parquet")))
+    assert kept >= 2
+    resumed = _cli("sweep", str(study_file), "--store", str(store), "--resume", "--quiet", cwd=tmp_path)
+    out, err = resumed.communicate(timeout=600)
+    assert resumed.returncode == 0, err
+    assert len(read_store(store)) == 12
