@@ -49,8 +49,13 @@ def _parser() -> argparse.ArgumentParser:
         parser.add_argument("--debug", action="store_true", default=default,
                             help="show everything, and the traceback of an error")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    # the overrides of the craft that run and rao share (_overridden applies them)
+    craft = _Parser(add_help=False)
+    craft.add_argument("--speed-kn", type=float, default=None, help="forward speed [kn] (default: the vessel's)")
+    craft.add_argument("--ride-control", choices=["on", "off"], default=None,
+                       help="ride-control vent valves on, or off (held shut); default: as the vessel file says")
 
-    r = sub.add_parser("run", parents=[common], help="simulate a vessel in a head sea and write an MCAP log",
+    r = sub.add_parser("run", parents=[common, craft], help="simulate a vessel in a head sea and write an MCAP log",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
                        description="Simulate heave, pitch, cushion and bag pressure of a vessel in head seas. "
                        "Motions are measured from the static equilibrium; pitch is positive bow down.")
@@ -68,7 +73,6 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=1, help="random seed of the irregular sea (same seed, same record)")
     r.add_argument("--accept-spectrum-cut", action="store_true",
                    help="run an irregular sea even when the frequency cut keeps less than 95 %% of its energy")
-    r.add_argument("--speed-kn", type=float, default=None, help="forward speed [kn] (default: the vessel's)")
     r.add_argument("--duration", type=float, default=300.0, help="simulated time [s]")
     r.add_argument("--dt", type=float, default=0.005, help="Runge-Kutta time step [s]")
     r.add_argument("--log-rate", type=float, default=100.0, help="logged samples per second [Hz]")
@@ -77,8 +81,6 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--initial-heave", type=float, default=0.0, help="free-decay start: heave offset [m], up positive")
     r.add_argument("--initial-pitch", type=float, default=0.0, help="free-decay start: pitch offset [deg], bow down positive")
     r.add_argument("--no-memory", action="store_true", help="switch off the radiation memory")
-    r.add_argument("--ride-control", choices=["on", "off"], default=None,
-                   help="ride-control vent valves on, or off (held shut); default: as the vessel file says")
     r.add_argument("--rerun", nargs="?", const="auto", choices=["auto", "spawn", "save"], default=None,
                    help="send the run to a Rerun viewer as it goes (spawn), or save a .rrd beside the MCAP "
                    "(save); without a value: spawn where there is a display, else save")
@@ -93,14 +95,13 @@ def _parser() -> argparse.ArgumentParser:
     mode.add_argument("--save", type=Path, metavar="OUT.rrd", help="write a .rrd file (headless)")
     mode.add_argument("--serve", action="store_true", help="serve the recording to viewers (gRPC and web)")
 
-    ra = sub.add_parser("rao", parents=[common], help="RAOs in regular head waves: time-domain runs and the linear model",
+    ra = sub.add_parser("rao", parents=[common, craft], help="RAOs in regular head waves: time-domain runs and the linear model",
                         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
                         description="Run regular head waves over encounter frequencies and steepnesses kA, "
                         "fit every channel's first harmonic over whole settled periods, and compare with the "
                         "linear frequency-domain model of the same craft. Writes OUT.nc (time domain), "
                         "OUT_linear.nc, OUT.csv and OUT.png.")
     ra.add_argument("vessel", nargs="?", default="ses35", help="built-in vessel name or path to a vessel .toml")
-    ra.add_argument("--speed-kn", type=float, default=None, help="forward speed [kn] (default: the vessel's)")
     ra.add_argument("--omega-e", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
                     help="encounter-frequency range [rad/s] (default: 0.3 rad/s to 1.5 x the cushion resonance, as far as "
                     "the hydro data's wave frequencies reach; above the data the linear model continues the hull "
@@ -113,8 +114,6 @@ def _parser() -> argparse.ArgumentParser:
     ra.add_argument("--window-periods", type=int, default=10, help="encounter periods in each analysis window")
     ra.add_argument("--dt", type=float, default=0.005, help="Runge-Kutta time step [s]")
     ra.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    ra.add_argument("--ride-control", choices=["on", "off"], default=None,
-                    help="ride-control vent valves on, or off (held shut); default: as the vessel file says")
     ra.add_argument("--out", type=Path, default=None, metavar="PREFIX", help="output prefix (default: VESSEL_rao)")
     ra.add_argument("--quiet", action="store_true", help="no progress bar")
 
