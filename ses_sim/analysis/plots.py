@@ -60,8 +60,8 @@ def plot_raos(td: xr.Dataset | None, linear: xr.Dataset | None, path: str | Path
     return path
 
 
-def rao_table(td: xr.Dataset | None, linear: xr.Dataset | None, channels) -> "pandas.DataFrame":
-    """One row per case (and per frequency of the linear model): magnitudes, phases [deg], means."""
+def rao_table(td: xr.Dataset | None, linear: xr.Dataset | None, channels):
+    """A pandas table, one row per case (and per frequency of the linear model): magnitudes, phases [deg], means."""
     import pandas as pd
 
     rows = []

@@ -174,7 +174,6 @@ def welch_window_kernel(nperseg: int, fs_hz: float, d_omega: float) -> tuple[np.
     window = signal.get_window("hann", nperseg)
     n_fft = int(2 ** math.ceil(math.log2(max(8 * nperseg, 2 * math.pi * fs_hz / d_omega))))
     kernel = np.abs(np.fft.fft(window, n_fft)) ** 2
-    dw = 2.0 * math.pi * fs_hz / n_fft
     shift = np.fft.fftshift(np.fft.fftfreq(n_fft, 1.0 / fs_hz)) * 2.0 * math.pi
     kernel = np.fft.fftshift(kernel)
     # the main lobe and the first side lobes carry all but ~1e-5 of the weight
