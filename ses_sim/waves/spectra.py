@@ -125,8 +125,17 @@ def spectrum_function(spectrum: str, hs_m: float, tp_s: float, gamma: float):
 
 
 def energy_share_below(spectrum: str, hs_m: float, tp_s: float, gamma: float, omega_max: float) -> float:
-    """Share of the spectrum's m0 (its energy) at frequencies below ``omega_max``."""
-    s_of_w, _ = spectrum_function(spectrum, hs_m, tp_s, gamma)
+    """Share of the spectrum's m0 (its energy) at frequencies below ``omega_max``.
+
+    A share does not depend on Hs (``S`` scales with Hs²): it is computed once per shape
+    and cut, for a unit Hs.
+    """
+    return _share_below(spectrum, tp_s, gamma, omega_max)
+
+
+@functools.lru_cache(maxsize=1024)
+def _share_below(spectrum: str, tp_s: float, gamma: float, omega_max: float) -> float:
+    s_of_w, _ = spectrum_function(spectrum, 1.0, tp_s, gamma)
     below, _ = integrate.quad(lambda w: float(s_of_w(w)), 0.0, omega_max, limit=200)
     total, _ = integrate.quad(lambda w: float(s_of_w(w)), 0.0, np.inf, limit=200)
     return below / total
