@@ -216,3 +216,23 @@ def test_ctrl_c_keeps_the_finished_cases_and_says_how_to_resume(tmp_path):
     out, err = resumed.communicate(timeout=600)
     assert resumed.returncode == 0, err
     assert len(read_store(store)) == 12
+
+
+def test_a_case_key_is_the_same_from_a_source_tree_and_from_an_installed_package(tmp_path):
+    """Installed, ``hydro`` and ``seals`` sit inside ``ses_sim``; the code version must not count them twice."""
+    import shutil
+
+    from ses_sim.sweeps.study import code_version
+
+    repo = Path(__file__).resolve().parents[1]
+    ignore = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(repo / "ses_sim", tmp_path / "ses_sim", ignore=ignore)
+    for sub in ("hydro", "seals"):
+        shutil.copytree(repo / sub, tmp_path / "ses_sim" / sub, ignore=ignore)
+    probe = "import ses_sim, sys; from ses_sim.sweeps.study import code_version; print(ses_sim.__file__, code_version())"
+    r = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "PYTHONPATH": str(tmp_path)})
+    assert r.returncode == 0, r.stderr
+    where, version = r.stdout.split()
+    assert Path(where).resolve().is_relative_to(tmp_path.resolve())
+    assert version == code_version()

@@ -287,12 +287,17 @@ def code_version() -> str:
 
     from ..assembly import _file_hash
 
-    h = hashlib.sha256()
+    # by module name, so that a source tree (hydro/ and seals/ beside ses_sim/) and an
+    # installed package (inside it) of the same code give the same version
+    modules = {}
     for pkg in ("ses_sim", "ses_sim.hydro", "ses_sim.seals"):
         folder = Path(importlib.import_module(pkg).__file__).parent
-        for f in sorted(folder.rglob("*.py")):
-            h.update(f.name.encode())
-            h.update(_file_hash(f))
+        for f in folder.rglob("*.py"):
+            modules[".".join((pkg, *f.relative_to(folder).with_suffix("").parts))] = _file_hash(f)
+    h = hashlib.sha256()
+    for name in sorted(modules):
+        h.update(name.encode())
+        h.update(modules[name])
     return h.hexdigest()[:16]
 
 
