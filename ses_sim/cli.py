@@ -25,9 +25,19 @@ Examples:
   ses-sim rao ses35 --steepness 0.01 0.05     RAOs from regular-wave runs and the linear model (--linear: it alone)
   ses-sim stats ses35.mcap                    spectra, significant values and ISO 2631 ride quality of a run
   ses-sim sweep demo                          a sensitivity study (--list: the built-in ones; --resume continues)
-  ses-sim hydro build ses35                   run the BEM (Capytaine) for the side hulls
-  ses-sim hydro inspect ses35.hydro.nc        kernel quality report and a figure of A, B, K, the fit
+  ses-sim hydro build my_craft.toml           run the BEM (Capytaine) for the side hulls
+  ses-sim hydro inspect my_craft.hydro.nc     kernel quality report and a figure of A, B, K, the fit
 """
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows an option's default, unless its help already says it or there is none to show."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "default" in text or action.default in (None, [], False, argparse.SUPPRESS):
+            return text
+        return super()._get_help_string(action)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -56,7 +66,7 @@ def _parser() -> argparse.ArgumentParser:
                        help="ride-control vent valves on, or off (held shut); default: as the vessel file says")
 
     r = sub.add_parser("run", parents=[common, craft], help="simulate a vessel in a head sea and write an MCAP log",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                       formatter_class=_Formatter,
                        description="Simulate heave, pitch, cushion and bag pressure of a vessel in head seas. "
                        "Motions are measured from the static equilibrium; pitch is positive bow down.")
     r.add_argument("vessel", nargs="?", default="ses35", help="built-in vessel name or path to a vessel .toml")
@@ -96,11 +106,12 @@ def _parser() -> argparse.ArgumentParser:
     mode.add_argument("--serve", action="store_true", help="serve the recording to viewers (gRPC and web)")
 
     ra = sub.add_parser("rao", parents=[common, craft], help="RAOs in regular head waves: time-domain runs and the linear model",
-                        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                        formatter_class=_Formatter,
                         description="Run regular head waves over encounter frequencies and steepnesses kA, "
                         "fit every channel's first harmonic over whole settled periods, and compare with the "
-                        "linear frequency-domain model of the same craft. Writes OUT.nc (time domain), "
-                        "OUT_linear.nc, OUT.csv and OUT.png.")
+                        "linear frequency-domain model of the same craft. Writes OUT.nc (the time-domain set, and "
+                        "the linear model in its group 'linear'), OUT.csv and OUT.png; with --linear, "
+                        "OUT_linear.nc, .csv and .png.")
     ra.add_argument("vessel", nargs="?", default="ses35", help="built-in vessel name or path to a vessel .toml")
     ra.add_argument("--omega-e", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
                     help="encounter-frequency range [rad/s] (default: 0.3 rad/s to 1.5 x the cushion resonance, as far as "
@@ -118,7 +129,7 @@ def _parser() -> argparse.ArgumentParser:
     ra.add_argument("--quiet", action="store_true", help="no progress bar")
 
     st = sub.add_parser("stats", parents=[common], help="irregular-sea statistics of a run log: spectra, levels, ISO 2631",
-                        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                        formatter_class=_Formatter,
                         description="Welch spectra with their confidence band against the linear model's |RAO|² S, "
                         "RMS and significant values, maxima and zero-crossing periods, and ISO 2631-1 weighted "
                         "accelerations (W_k RMS and VDV, W_f motion sickness dose value) at the bow, CG, stern "
@@ -134,7 +145,7 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--nc", type=Path, default=None, help="also write the statistics as NetCDF")
 
     sw = sub.add_parser("sweep", parents=[common], help="parameter sensitivity study: cases in parallel, a resumable store, indices",
-                        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                        formatter_class=_Formatter,
                         description="Run a study file's cases (one-at-a-time, grid, fractional factorial, Morris or "
                         "Sobol' through SALib) on all cores or a dask cluster, store one Parquet row per case as it "
                         "finishes, and write the sensitivity indices with a report and a figure.")
@@ -157,7 +168,7 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("vessel", help="built-in vessel name or path to a vessel .toml")
     b.add_argument("--out", type=Path, default=None, help="output NetCDF (default: the vessel's hydro.file)")
     i = hsub.add_parser("inspect", parents=[common], help="kernel quality report and a figure of a hydro file",
-                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                        formatter_class=_Formatter)
     i.add_argument("file", type=Path, help="hydro NetCDF file")
     i.add_argument("--speed-kn", type=float, default=0.0, help="forward speed for the speed terms [kn]")
     i.add_argument("--kernel-duration", type=float, default=20.0, help="kernel window [s]")
@@ -342,12 +353,11 @@ def _cmd_rao(args) -> int:
     check_ranges(args, {**RAO_OPTION_RANGES, "--omega-e": (1e-3, 100.0), "--steepness": (1e-5, 0.44)})
     vessel = _overridden(load_vessel(args.vessel), args)
     prefix = args.out if args.out is not None else Path(f"{vessel.name}_rao")
-    suffix = "_linear" if args.linear else ""
-    paths = {"nc": Path(f"{prefix}.nc"), "linear": Path(f"{prefix}_linear.nc"),
-             "csv": Path(f"{prefix}{suffix}.csv"), "png": Path(f"{prefix}{suffix}.png")}
+    # the linear model alone and a whole set have their own names: neither replaces the other's
+    stem = f"{prefix}_linear" if args.linear else f"{prefix}"
+    paths = {"nc": Path(f"{stem}.nc"), "csv": Path(f"{stem}.csv"), "png": Path(f"{stem}.png")}
     inputs = (vessel.source_path, vessel.hydro_path())
-    for key, kind in (("linear", "results (NetCDF)"), ("csv", "table (CSV)"), ("png", "PNG figure")) + (
-            () if args.linear else (("nc", "results (NetCDF)"),)):
+    for key, kind in (("nc", "results (NetCDF)"), ("csv", "table (CSV)"), ("png", "PNG figure")):
         check_output("--out", paths[key], kind, inputs=inputs)
     g = vessel.environment.g_m_s2
     if args.omega_e is not None:
@@ -358,13 +368,16 @@ def _cmd_rao(args) -> int:
     else:
         omega = default_frequencies(vessel, args.n_omega)
     linear_split = linear_rao(vessel, omega, above_data="tail")
-    linear_split.to_netcdf(paths["linear"])
     linear = merge_complex(linear_split)
     td = None
-    if not args.linear:
+    if args.linear:
+        linear_split.to_netcdf(paths["nc"])
+    else:
         options = RaoOptions(settle_s=args.settle, window_periods=args.window_periods, dt_s=args.dt)
         td_split = rao_set(vessel, omega, args.steepness, options, workers=args.workers, progress=not args.quiet)
+        # one file: the time-domain set at its root, the linear model of the same frequencies in group "linear"
         td_split.to_netcdf(paths["nc"])
+        linear_split.to_netcdf(paths["nc"], mode="a", group="linear")
         td = merge_complex(td_split)
     channels = ("heave", "pitch", "p_cushion", "p_bag", "acc_bow", "acc_cg", "acc_stern")
     rao_table(td, linear, channels).to_csv(paths["csv"], index=False)
@@ -376,8 +389,8 @@ def _cmd_rao(args) -> int:
               f"{unsettled} not settled (first harmonics of {', '.join(SETTLE_CHANNELS)} still changing)")
         for i in np.flatnonzero((td.status != "completed").values.ravel())[:5]:
             print(f"  {td.message.values.ravel()[i]}")
-    for key in (("linear", "csv", "png") if args.linear else ("nc", "linear", "csv", "png")):
-        print(f"written: {paths[key]}")
+    print(f"written: {paths['nc']}" + ("" if args.linear else " (the linear model in its group 'linear')"))
+    print(f"written: {paths['csv']}, {paths['png']}")
     return 0
 
 

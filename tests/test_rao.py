@@ -60,6 +60,9 @@ def test_rao_command_time_domain_set(tmp_path):
     assert r.returncode == 0, r.stderr
     ds = merge_complex(xr.load_dataset(tmp_path / "set.nc"))
     assert ds.heave.dims == ("omega", "steepness") and ds.heave.shape == (3, 2)
+    lin = merge_complex(xr.load_dataset(tmp_path / "set.nc", group="linear"))
+    assert np.allclose(lin.omega.values, ds.omega.values) and lin.heave.dims == ("omega",)
+    assert not (tmp_path / "set_linear.nc").exists()  # the name `rao --linear` writes is not taken
     assert (ds.status == "completed").all()
     assert np.allclose(ds.omega_e.values, [1.0, 2.0, 3.0])
     # the amplitude is kA / k of each wave

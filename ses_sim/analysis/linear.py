@@ -242,6 +242,8 @@ def linear_rao(vessel: Vessel, omega: np.ndarray, hydro: HullHydrodynamics | Non
         "hull_from_bem": ("omega", omega_e <= (float(data.omega.max()) if hydro is not None else np.inf) * (1 + 1e-9),
                           {"long_name": "hull coefficients from the BEM data (else their assumed tails)"}),
     })
+    if hydro is not None:
+        ds.attrs["bem_omega_e_max"] = float(data.omega.max())  # the hull coefficients' last BEM frequency
     ds.attrs.update(vessel=vessel.name, speed_kn=float(vessel.operation.speed_kn), model="linear",
                     description="linear frequency-domain model: the time loop's equations linearised about the "
                                 "static equilibrium, hull radiation from the BEM data at each encounter frequency")

@@ -46,9 +46,9 @@ def plot_raos(td: xr.Dataset | None, linear: xr.Dataset | None, path: str | Path
             else:
                 y = np.abs(linear[name].values)
             ax.plot(linear.omega_e.values, scale * y, "k--", lw=1.2, label="linear model")
-            if "hull_from_bem" in linear.coords and not linear.hull_from_bem.values.all():
+            edge = linear.attrs.get("bem_omega_e_max", np.inf)
+            if edge < float(linear.omega_e.max()):
                 # above this the linear model's hull coefficients are their assumed tails
-                edge = float(linear.omega_e.values[linear.hull_from_bem.values].max())
                 ax.axvline(edge, color="0.6", lw=0.8, ls=":", label="end of the BEM data")
         ax.set_xlabel("encounter frequency ω_e [rad/s]")
         ax.set_ylabel(label)

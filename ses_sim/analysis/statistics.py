@@ -214,6 +214,10 @@ def _linear_spectra(vessel: Vessel, sea: WaveComponents, omega_e: np.ndarray, na
     omega, density = wave_spectrum_at_encounter(sea, vessel.speed_m_s, fine, g)
     rao = merge_complex(linear_rao(vessel, omega))
     valid = (omega_e >= lo + half) & (omega_e <= top - half)
+    if not valid.any():
+        LOG.warning("no linear prediction: the Welch window (±%.2g rad/s, %.3g s segments) is wider than the hydro "
+                    "data's %.3g–%.3g rad/s; give a longer --segment (and record)", half, nperseg / fs_hz, lo, top)
+        return out
     for i, n in enumerate(names):
         if n in rao:
             h = rao[n].values
