@@ -116,8 +116,12 @@ def case_vessel(radiation: str = "state-space", valves: bool = True, ride_contro
 
     v = load_vessel(VESSEL)
     update: dict[str, Any] = {}
+    # the fit tolerance of the pre-refactor code (its default then), so that both trees fit
+    # the same realisation; the default is now 0.005 (21 states at 50 kn instead of 16)
+    hydro = {"state_space_tolerance": 0.01}
     if radiation != "off":
-        update["hydro"] = v.hydro.model_copy(update={"radiation": radiation})
+        hydro["radiation"] = radiation
+    update["hydro"] = v.hydro.model_copy(update=hydro)
     if hasattr(v, "ride_control"):
         rc: dict[str, Any] = {"enabled": ride_control}
         if not valves:

@@ -435,7 +435,7 @@ def _cmd_stats(args) -> int:
         iso = (f" {float(c.iso_wk_rms):8.3f} {float(c.vdv):7.3f} {float(c.msdv):7.3f}"
                if math.isfinite(float(c.iso_wk_rms)) else "")
         print(f"  {name:18s} {units.get(name, ''):8s} {float(c['mean']):11.4g} {float(c.rms):11.4g} "
-              f"{float(c.significant):11.4g} {float(c.max_abs):12.4g} {float(c.tz_s):7.2f}{iso}")
+              f"{float(c.significant):11.4g} {float(c.max_excursion):12.4g} {float(c.tz_s):7.2f}{iso}")
     print("  (accelerations: ISO 2631-1 W_k RMS [m/s²], VDV [m/s^1.75] over the record; MSDV [m/s^1.5] with W_f)")
     plot_spectra(stats, png, f"{vessel.name} at {vessel.operation.speed_kn:g} kn: response spectra", units)
     print(f"written: {png}")

@@ -111,3 +111,29 @@ def test_above_the_bem_data_the_linear_model_continues_with_the_kernels_tails():
         assert np.abs(np.degrees(np.angle(b[significant] / a[significant]))).max() <= 1.0, name
     # the cushion resonance is inside: the pressure RAO peaks within the range
     assert 0 < int(np.argmax(np.abs(lin.p_cushion.values))) < we.size - 1
+
+
+def test_long_waves_lift_the_craft_with_the_water_and_tilt_it_with_the_static_stiffness():
+    """The quasi-static limit, at the lowest BEM frequency (0.1 rad/s, a 6 km wave, at 0 kn).
+
+    The craft rises with the wave (heave RAO 1). In pitch the wave slope −ik ζ brings
+    every water-referenced stiffness (waterplane, cushion) with it, but not gravity's
+    −m g z_G: the pitch RAO is the slope times (K55 + m g z_G) / K55, with K55 the static
+    pitch stiffness of the time loop (:func:`ses_sim.equilibrium.static_stiffness`).
+    """
+    from ses_sim import waves
+    from ses_sim.equilibrium import equilibrium_of, static_stiffness
+    from ses_sim.hull import attach_hydrodynamics, load_hull_hydrodynamics
+
+    vessel = with_value(load_vessel("ses35"), "operation.speed_kn", 0.0, "test")
+    lin = merge_complex(linear_rao(vessel, np.array([0.1])))
+    assert abs(complex(lin.heave.values[0]) - 1.0) < 1e-3
+    eq = equilibrium_of(vessel)
+    model = attach_hydrodynamics(eq.model, load_hull_hydrodynamics(vessel, eq), waves.calm(), 0.005,
+                                 memory=False)[0]
+    k55 = static_stiffness(model, eq.state())[1, 1]
+    gravity = vessel.mass.mass_kg * vessel.environment.g_m_s2 * vessel.mass.zg_m
+    slope = -1j * float(lin.wavenumber.values[0])  # η5 = −∂ζ/∂x = −ik ζ: bow down where the surface falls forward
+    ratio = complex(lin.pitch.values[0]) / slope
+    assert abs(ratio.imag) < 1e-3
+    assert ratio.real == pytest.approx((k55 + gravity) / k55, rel=0.01)

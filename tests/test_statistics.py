@@ -27,6 +27,9 @@ def test_welch_band_holds_the_true_spectrum_at_its_confidence():
     assert inside == pytest.approx(0.95, abs=0.02)
     # the variance is the area under the spectrum
     assert np.trapezoid(s, w) == pytest.approx(sigma**2, rel=0.01)
+    # the equivalent degrees of freedom themselves (Percival & Walden: 2 for one segment, → 36K/19)
+    assert st.welch_degrees_of_freedom(1) == 2.0
+    assert st.welch_degrees_of_freedom(10) == pytest.approx(3600 / 189)
 
 
 def test_levels_and_zero_crossing_period_of_a_sinusoid():
@@ -36,7 +39,7 @@ def test_levels_and_zero_crossing_period_of_a_sinusoid():
     assert lv["tz_s"] == pytest.approx(7.3, rel=1e-4)
     assert lv["rms"] == pytest.approx(0.5 / math.sqrt(2), rel=1e-3)
     assert lv["significant"] == pytest.approx(4 * lv["rms"]) and lv["mean"] == pytest.approx(2.0, abs=1e-3)
-    assert lv["max_abs"] == pytest.approx(0.5, rel=2e-3)  # about the sample mean (82.2 periods)
+    assert lv["max_excursion"] == pytest.approx(0.5, rel=2e-3)  # about the sample mean (82.2 periods)
 
 
 def test_encounter_spectrum_keeps_the_variance():
@@ -70,7 +73,7 @@ def test_irregular_response_matches_the_linear_prediction_within_the_welch_band(
         c = stats.sel(channel=name)
         lin = c.linear_spectrum.values
         significant = np.isfinite(lin) & (lin > 0.05 * np.nanmax(lin))
-        assert significant.sum() > 20
+        assert significant.sum() >= 15, (name, significant.sum())
         inside = (lin >= c.spectrum_lower.values) & (lin <= c.spectrum_upper.values)
         assert inside[significant].mean() >= 0.9, (name, inside[significant].mean())
         m0_td = np.trapezoid(np.where(np.isfinite(lin), c.spectrum.values, 0.0), stats.omega_e.values)

@@ -236,3 +236,30 @@ def test_a_case_key_is_the_same_from_a_source_tree_and_from_an_installed_package
     where, version = r.stdout.split()
     assert Path(where).resolve().is_relative_to(tmp_path.resolve())
     assert version == code_version()
+
+
+def test_fractional_factorial_reports_the_real_factors_and_the_dummies(tmp_path):
+    # 3 factors: SALib pads the 2-level design to 4 columns; the dummy's effect is the noise level
+    study = Study(name="ff", parameters=[Parameter(path=f"x{i}", range=[-math.pi, math.pi]) for i in (1, 2, 3)],
+                  outputs=[Output(name="y", statistic="mean", channel="y")], design=Design(method="ff", seed=1))
+    table = run_study(study, tmp_path / "store", workers=1, progress=False, model=ishigami)
+    from ses_sim.sweeps.report import markdown_report, plot_indices
+
+    r = indices(study, table)["y"]
+    assert len(r["ME"]) == 3 and len(r["dummy_ME"]) == 1
+    # at x = ±π, sin x = 0 and sin² x = 0: the Ishigami function is flat over this design
+    assert np.allclose(r["ME"], 0.0, atol=1e-12)
+    assert plot_indices(study, {"y": r}, tmp_path / "ff.png").read_bytes()[:4] == b"\x89PNG"
+    assert "Dummy factors" in markdown_report(study, table, {"y": r}, None)
+
+
+@pytest.mark.parametrize("change, needle", [
+    (('name = "rms_acc_cg"', 'name = "key"'), "the name is a column of the table"),
+    (('channel = "acc_at_12.0"', 'channel = "acc_at_bow"'), "acc_at_<x> takes a station"),
+    (("log_rate_hz = 20.0", "log_rate_hz = 30.0"), "whole number of steps"),
+])
+def test_study_files_that_would_fail_every_case_are_refused_at_once(tmp_path, change, needle):
+    from ses_sim.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=needle):
+        load_study(_study_file(tmp_path, SMALL_STUDY.replace(*change)))

@@ -96,7 +96,7 @@ def linearise(model: CraftModel, rest_state: np.ndarray, wave_scale: np.ndarray)
     scale[: len(wave_scale)] = np.where(np.asarray(wave_scale) > 0.0, wave_scale, 1.0)
     b_w, d_w = jacobian(1, w0, RELATIVE_STEP * scale)
     b_m, d_m = jacobian(2, m0, np.ones(layout.n_dof))
-    dy0, o0 = f(y0, w0, m0)
+    o0 = f(y0, w0, m0)[1]
     return Linearisation(a, b_w, b_m, c, d_w, d_m, y0.copy(), o0)
 
 
@@ -176,8 +176,8 @@ def natural_modes(vessel: Vessel, equilibrium: Equilibrium | None = None) -> lis
     values, vectors = np.linalg.eig(lin.a)
     names = model.layout.state_names(rest.size)
     # the mode is named by the motion (m, rad) or air mass (share of its rest value) that
-    # moves most; filter and actuator states, at rest at zero, name none
-    named = np.array([n in ("heave", "pitch") or r != 0.0 for n, r in zip(names, rest)])
+    # moves most; filter and actuator states name none
+    named = np.array([n in ("heave", "pitch") or n.startswith("air_mass") for n in names])
     scale = np.where(np.abs(rest) > 0.0, np.abs(rest), 1.0)
     modes = [(complex(v), names[int(np.argmax(np.where(named, np.abs(vec) / scale, -1.0)))])
              for v, vec in zip(values, vectors.T) if v.imag > 1e-9]

@@ -114,7 +114,9 @@ def plot_spectra(stats: xr.Dataset, path: str | Path, title: str, units: dict[st
         ax.set_title(f"{name}: σ = {float(ch.rms):.3g}, Tz = {float(ch.tz_s):.2f} s", fontsize=9)
         ax.set_xlabel("encounter frequency ω_e [rad/s]")
         top = np.nanmax(ch.spectrum_upper.values)
-        ax.set_xlim(0.0, float(w[np.flatnonzero(ch.spectrum.values > 1e-3 * np.nanmax(ch.spectrum.values))[-1]]) * 1.1)
+        energetic = np.flatnonzero(ch.spectrum.values > 1e-3 * np.nanmax(ch.spectrum.values))
+        if energetic.size:  # a channel that does not move (the wave in calm water) keeps the full range
+            ax.set_xlim(0.0, float(w[energetic[-1]]) * 1.1)
         ax.set_ylim(0.0, top * 1.05 if np.isfinite(top) and top > 0 else 1.0)
         ax.grid(True, alpha=0.3)
     for ax in axes[len(names):]:

@@ -1,4 +1,4 @@
-"""RAO sets from regular head-wave time-domain runs (docs/model.md, RAO analysis).
+"""RAO sets from regular head-wave time-domain runs (docs/model.md, Analysis).
 
 Each case is one regular wave of frequency ω and steepness kA. It runs until it has
 settled, then every channel is fitted over whole encounter periods
@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
 from ..cases import CaseFailure, run_cases
-from ..config import Vessel
+from ..config import Vessel, with_value
 from ..equilibrium import equilibrium_of
 from ..errors import ConfigError
 from ..hull import load_hull_hydrodynamics, read_hull_data
@@ -49,7 +49,8 @@ class RaoOptions:
     n_harmonics : harmonics fitted (1 the fundamental; the rest give the higher content).
     settle_tolerance : the two windows' first harmonics of ``SETTLE_CHANNELS`` may differ
         by this share of the larger before the case counts as not settled.
-    dt_s, ramp_s, log_rate_hz : the runs' time step, wave ramp and sample rate.
+    dt_s, ramp_s : the runs' time step and wave ramp.
+    log_rate_hz : the runs' sample rate, at most (the nearest whole number of steps).
     radiation_memory : as :class:`ses_sim.run.RunOptions`.
     """
 
@@ -99,7 +100,8 @@ def case_result(case: RaoCase) -> dict:
     """Run one case and analyse it (module-level: it runs in the worker processes)."""
     vessel, opt = case.vessel, case.options
     sea, amplitude, omega_e, window, duration = _case_setup(case)
-    run_options = RunOptions(duration_s=duration, dt_s=opt.dt_s, log_rate_hz=opt.log_rate_hz, ramp_s=opt.ramp_s,
+    every = max(1, round(1.0 / (opt.log_rate_hz * opt.dt_s)))  # steps per sample, for any dt
+    run_options = RunOptions(duration_s=duration, dt_s=opt.dt_s, log_rate_hz=1.0 / (every * opt.dt_s), ramp_s=opt.ramp_s,
                              radiation_memory=opt.radiation_memory, progress=False)
     result = simulate(vessel, sea, run_options)
     out = {"status": result.status, "message": result.message, "amplitude": amplitude, "omega_e": omega_e}
@@ -107,7 +109,7 @@ def case_result(case: RaoCase) -> dict:
         return out
     tr = result.traces
     t = tr.time.values
-    t_end = t[-1] + 0.5 / opt.log_rate_hz
+    t_end = t[-1] + 0.5 * (t[1] - t[0])
     n_periods = int(round(window * omega_e / (2.0 * math.pi)))
     last = whole_periods(t, omega_e, t_end, n_periods)
     before = whole_periods(t, omega_e, t_end - window, n_periods)
@@ -132,15 +134,17 @@ def case_result(case: RaoCase) -> dict:
 def default_frequencies(vessel: Vessel, n: int = 30, omega_e_min: float = 0.3) -> np.ndarray:
     """``n`` wave frequencies [rad/s] whose encounter frequencies span ``omega_e_min`` to the top.
 
-    The top is 1.5 × the cushion resonance (:func:`ses_sim.analysis.linear.natural_modes`),
+    The top is 1.5 × the cushion resonance (the highest mode of
+    :func:`ses_sim.analysis.linear.natural_modes`, ride control off),
     or the BEM data's top if that is higher, but no higher than the encounter frequency
     of the highest wave frequency the data have (what a run can carry).
     """
     from .linear import natural_modes
 
     g, u = vessel.environment.g_m_s2, vessel.speed_m_s
-    modes = natural_modes(vessel)
-    cushion = max((m[0].imag for m in modes), default=0.0)
+    # the craft's own resonances: ride control's filter and actuator modes would be the highest
+    own = with_value(vessel, "ride_control.enabled", False, "rao") if vessel.ride_control.valves else vessel
+    cushion = max((m[0].imag for m in natural_modes(own)), default=0.0)
     top = 1.5 * cushion
     if vessel.hydro.enabled:
         bem = float(read_hull_data(vessel)[0].omega.max())
@@ -248,5 +252,5 @@ def _dataset(vessel, omega, steepness, options, results, channels) -> xr.Dataset
     })
     ds["amplitude"].attrs.update(units="m", long_name="wave amplitude")
     ds.attrs.update(vessel=vessel.name, speed_kn=float(vessel.operation.speed_kn), model="time domain",
-                    options=repr(replace(options)))
+                    options=repr(options))
     return split_complex(ds)

@@ -48,10 +48,10 @@ def zero_crossing_period(t_s: np.ndarray, x: np.ndarray) -> float:
 
 
 def levels(t_s: np.ndarray, x: np.ndarray) -> dict[str, float]:
-    """Mean, RMS about the mean (σ), significant double amplitude 4σ, max |x − mean|, Tz."""
+    """Mean, RMS about the mean (σ), significant double amplitude 4σ, largest excursion max |x − mean|, Tz."""
     sigma = float(np.std(x))
     return {"mean": float(np.mean(x)), "rms": sigma, "significant": 4.0 * sigma,
-            "max_abs": float(np.max(np.abs(x - np.mean(x)))), "tz_s": zero_crossing_period(t_s, x)}
+            "max_excursion": float(np.max(np.abs(x - np.mean(x)))), "tz_s": zero_crossing_period(t_s, x)}
 
 
 def welch_degrees_of_freedom(n_segments: int) -> float:
@@ -117,7 +117,7 @@ def statistics_of(traces: xr.Dataset, vessel: Vessel, sea: WaveComponents, after
     xarray.Dataset
         Dims ``channel`` and ``omega_e``: ``spectrum``, ``spectrum_lower``, ``spectrum_upper``
         [units²/(rad/s)], ``linear_spectrum`` (NaN where the linear model is not
-        available); per channel ``mean``, ``rms``, ``significant`` (4σ), ``max_abs``,
+        available); per channel ``mean``, ``rms``, ``significant`` (4σ), ``max_excursion``,
         ``tz_s`` and, for accelerations, the ISO 2631-1 values ``iso_wk_rms``
         [m/s²], ``msdv`` [m/s^1.5] and ``vdv`` [m/s^1.75].
     """
@@ -140,7 +140,7 @@ def statistics_of(traces: xr.Dataset, vessel: Vessel, sea: WaveComponents, after
     data = {key: (("channel", "omega_e"), np.array([s[i] for s in spectra]))
             for i, key in ((1, "spectrum"), (2, "spectrum_lower"), (3, "spectrum_upper"))}
     level = {n: levels(t, series[n]) for n in names}
-    for key in ("mean", "rms", "significant", "max_abs", "tz_s"):
+    for key in ("mean", "rms", "significant", "max_excursion", "tz_s"):
         data[key] = ("channel", np.array([level[n][key] for n in names]))
     accelerations = [n for n in names if n.startswith("acc") or n in (stations_m or {})]
     iso = {key: np.full(len(names), np.nan) for key in ("iso_wk_rms", "msdv", "vdv")}
@@ -178,7 +178,8 @@ def welch_window_kernel(nperseg: int, fs_hz: float, d_omega: float) -> tuple[np.
     kernel = np.fft.fftshift(kernel)
     # the main lobe and the first side lobes carry all but ~1e-5 of the weight
     keep = np.abs(shift) <= 8 * 2.0 * math.pi * fs_hz / nperseg
-    grid = np.arange(-shift[keep].max(), shift[keep].max() + d_omega / 2, d_omega)
+    half = int(shift[keep].max() // d_omega)
+    grid = d_omega * np.arange(-half, half + 1)  # zero lag at the centre, as the convolution assumes
     weight = np.interp(grid, shift[keep], kernel[keep])
     return grid, weight / (weight.sum() * d_omega)
 

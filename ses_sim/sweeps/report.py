@@ -47,8 +47,12 @@ def indices(study: Study, table) -> dict[str, dict]:
             r = morris.analyze(problem, x, y, conf_level=d.confidence, num_levels=d.levels, seed=d.seed)
             out[o.name] = {k: np.asarray(r[k]).tolist() for k in ("mu", "mu_star", "sigma", "mu_star_conf")}
         elif d.method == "ff":
-            r = ff.analyze(problem, x, y, seed=d.seed)
-            out[o.name] = {"ME": np.asarray(r["ME"]).tolist()}
+            r = ff.analyze(study.problem(), x, y, seed=d.seed)  # SALib adds the dummies to the dict it gets
+            effects = np.asarray(r["ME"])
+            k = len(study.parameters)
+            # SALib pads the design with dummy factors to a power of two: their effects
+            # show the noise level the real ones are judged against
+            out[o.name] = {"ME": effects[:k].tolist(), "dummy_ME": effects[k:].tolist()}
         elif d.method == "oat":
             base = y[0]
             lo, hi = [], []
@@ -155,6 +159,9 @@ def markdown_report(study: Study, table, result: dict, figure: Path | None) -> s
         elif study.design.method == "ff":
             lines += ["| parameter | main effect |", "|---|---|"]
             lines += [f"| {n} | {r['ME'][k]:.4g} |" for k, n in enumerate(names)]
+            if r["dummy_ME"]:
+                lines += ["", "Dummy factors (the design's padding; their effects are the noise level): "
+                          + ", ".join(f"{v:.3g}" for v in r["dummy_ME"]) + "."]
         elif study.design.method == "oat":
             lines += [f"Base case: {r['base']:.4g}.", "", "| parameter | at its lowest level | at its highest |",
                       "|---|---|---|"]

@@ -32,6 +32,7 @@ def simulate_case(study: Study, case: StudyCase, log_dir: str | None = None) -> 
     from .. import waves
     from ..analysis import iso2631
     from ..analysis.harmonics import harmonic_fits, whole_periods
+    from ..analysis.rao import RaoOptions
     from ..analysis.statistics import station_acceleration
     from ..run import COMPLETED, RunOptions, irregular_head_sea, simulate
 
@@ -63,7 +64,8 @@ def simulate_case(study: Study, case: StudyCase, log_dir: str | None = None) -> 
             n = max(1, int((t[-1] - t[0]) * omega_e / (2 * math.pi)))
             span = whole_periods(t, omega_e, t[-1] + 0.5 / fs, n)
             names = list(tr.data_vars)
-            fits = harmonic_fits(t[span], np.column_stack([tr[c].values[span] for c in names]), omega_e, 3)
+            fits = harmonic_fits(t[span], np.column_stack([tr[c].values[span] for c in names]), omega_e,
+                                 RaoOptions().n_harmonics)
             first = {c: abs(f.first) / float(sea.amplitude[0]) for c, f in zip(names, fits)}
         for out in study.outputs:
             if out.statistic == "status":
@@ -207,7 +209,9 @@ def run_study(study: Study, store: str | Path, workers: int | None = None, sched
                 pass  # that case fails in its worker and is recorded there
 
     function = functools.partial(_evaluate, model or simulate_case, study, log_dir)
-    cost = (lambda c: 1.0) if model is not None else None
+    # the longest runs first, where the duration is a parameter (else the cases cost alike)
+    varied = "run.duration_s" in names and model is None
+    cost = (lambda c: c.value_dict()["run.duration_s"]) if varied else None
     run_cases(function, todo, workers=workers, progress=progress, description=study.name, on_result=stored,
               scheduler=scheduler, cost=cost, warm=warm)
     return study_table(study, store, cases)

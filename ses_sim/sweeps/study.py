@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import logging
 import math
 import tomllib
 from dataclasses import dataclass
@@ -23,7 +24,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from ..config import Vessel, load_vessel, resolved_toml, with_value
-from ..errors import ConfigError
+from ..errors import ConfigError, SesSimError
+
+LOG = logging.getLogger(__name__)
 
 #: the sea settings a parameter may vary (``sea.<name>``)
 SEA_FIELDS = ("hs_m", "tp_s", "gamma", "seed", "height_m", "period_s")
@@ -196,17 +199,54 @@ def check_study(study: Study) -> None:
     for p in study.parameters:
         for value in (p.levels or p.range):
             apply_value(vessel, study.sea, study.run, p.path, value, f"{where}: parameter {p.path} = {value!r}")
+        if study.design.method in ("morris", "sobol", "ff") and p.range is None and len(set(p.levels)) < 2:
+            raise ConfigError(f"{where}: parameter {p.path}: {study.design.method} needs a range or two levels")
+    _check_run_options(study, where)
+    n = study.design.n
+    if study.design.method == "sobol" and n & (n - 1):
+        LOG.warning("%s: design.n = %d is not a power of two: Sobol' points keep their balance only at one "
+                    "(%d or %d)", where, n, 1 << (n.bit_length() - 1), 1 << n.bit_length())
     channels = set(assemble(vessel).layout.channel_names)
+    reserved = {"key", "index", "status", "message", *(p.path for p in study.parameters)}
     names = set()
     for out in study.outputs:
         if out.name in names:
             raise ConfigError(f"{where}: output {out.name} is named twice")
+        if (out.name in reserved and out.statistic != "status") or out.name.startswith("time_"):
+            raise ConfigError(f"{where}: output {out.name}: the name is a column of the table already "
+                              "(key, index, status, message, time_*, the parameters): give another")
         names.add(out.name)
         if out.statistic == "first_harmonic" and study.sea.kind != "regular":
             raise ConfigError(f"{where}: output {out.name}: first_harmonic needs sea.kind = \"regular\"")
-        if out.statistic != "status" and out.channel not in channels and not out.channel.startswith("acc_at_"):
+        if out.statistic == "status":
+            continue
+        if out.channel.startswith("acc_at_"):
+            try:
+                x = float(out.channel.removeprefix("acc_at_"))
+            except ValueError:
+                x = math.nan
+            if not math.isfinite(x) or out.statistic == "first_harmonic":
+                raise ConfigError(f"{where}: output {out.name}: {out.channel!r}: acc_at_<x> takes a station x in m "
+                                  "(e.g. acc_at_8.5) and the statistics of a series, not first_harmonic")
+        elif out.channel not in channels:
             raise ConfigError(f"{where}: output {out.name}: {out.channel!r} is not a channel of {vessel.name} "
                               f"(channels: {', '.join(sorted(channels)[:12])}, ...; or acc_at_<x>)")
+
+
+def _check_run_options(study: Study, where: str) -> None:
+    """The run settings at every end of the parameters' ranges give a valid time grid."""
+    from ..run import RunOptions
+
+    runs = [study.run]
+    for p in study.parameters:
+        if p.path.startswith("run."):
+            runs += [_updated(study.run, p.path.removeprefix("run."), v, where) for v in (p.levels or p.range)]
+    for run in runs:
+        try:
+            RunOptions(duration_s=run.duration_s, dt_s=run.dt_s, log_rate_hz=run.log_rate_hz,
+                       ramp_s=run.ramp_s).steps()
+        except ValueError as err:
+            raise ConfigError(f"{where}: run: {err}: give a log rate that is a whole number of steps") from None
 
 
 def apply_value(vessel: Vessel, sea: SeaSpec, run: RunSpec, path: str, value: float, source: str):
@@ -257,9 +297,14 @@ def design_matrix(study: Study) -> np.ndarray:
     d, params = study.design, study.parameters
     problem = study.problem()
     if d.method == "sobol":
+        import warnings
+
         from SALib.sample import sobol
 
-        return sobol.sample(problem, d.n, calc_second_order=d.second_order, seed=d.seed)
+        with warnings.catch_warnings():
+            # SALib warns (in several lines) when n is not a power of two; say it once, in one
+            warnings.simplefilter("ignore", UserWarning)
+            return sobol.sample(problem, d.n, calc_second_order=d.second_order, seed=d.seed)
     if d.method == "morris":
         from SALib.sample import morris
 
@@ -302,26 +347,49 @@ def code_version() -> str:
 
 
 def study_cases(study: Study, model_name: str = "simulator") -> list[StudyCase]:
-    """The cases of the design, each keyed by a hash of its fully resolved case and the code."""
+    """The cases of the design, each keyed by a hash of its fully resolved case and the code.
+
+    The resolved case is the vessel TOML after every value, the content of its hydro
+    file, the sea and the run settings (a case that cannot be resolved: the study's
+    base settings and its values).
+    """
     x = design_matrix(study)
     names = [p.path for p in study.parameters]
     vessel = base_vessel(study)
     code = code_version()
     outputs = json.dumps([o.model_dump() for o in study.outputs], sort_keys=True)
+    base = json.dumps(study.model_dump(exclude={"design", "parameters", "outputs", "source_path", "name",
+                                                "description"}), sort_keys=True, default=str)
+    hydro_digests: dict[str, str] = {}
     cases = []
     for i, row in enumerate(x):
         values = tuple((n, float(v)) for n, v in zip(names, row))
-        resolved = json.dumps(values)
+        resolved = base + json.dumps(values)
         if model_name == "simulator":
             try:
                 v, sea, run = resolve(study, dict(values), vessel)
-                resolved = resolved_toml(v) + json.dumps(sea.model_dump(), sort_keys=True) + json.dumps(
-                    run.model_dump(), sort_keys=True)
-            except ConfigError:
+                resolved = (resolved_toml(v) + _hydro_digest(v, hydro_digests)
+                            + json.dumps(sea.model_dump(), sort_keys=True)
+                            + json.dumps(run.model_dump(exclude={"keep_logs"}), sort_keys=True))
+            except SesSimError:
                 pass  # the case fails when it runs, and is recorded with its error
         digest = hashlib.sha256(f"{model_name}\n{resolved}\n{outputs}\n{code}".encode()).hexdigest()[:24]
         cases.append(StudyCase(i, values, digest))
     return cases
+
+
+def _hydro_digest(vessel: Vessel, known: dict[str, str]) -> str:
+    """SHA-256 of the vessel's hydro file (a file rebuilt in place makes other cases), once per path."""
+    path = vessel.hydro_path() if vessel.hydro.enabled else None
+    if path is None:
+        return ""
+    key = str(path)
+    if key not in known:
+        try:
+            known[key] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+        except OSError:
+            known[key] = "missing"  # the case fails when it runs and says why
+    return known[key]
 
 
 def resolve(study: Study, values: dict[str, float], vessel: Vessel | None = None):
