@@ -51,6 +51,15 @@ def _one_thread_per_worker() -> None:
     threadpool_limits(1)
 
 
+#: the function and the cases of the pool being run, for forked workers to read (:func:`_inherited`)
+_FORKED_WORK: list = []
+
+
+def _inherited(index: int) -> Any:
+    function, cases = _FORKED_WORK
+    return _guarded(function, index, cases[index])
+
+
 def _guarded(function: Callable[[Any], Any], index: int, case: Any) -> Any:
     try:
         return function(case)
@@ -116,11 +125,16 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
             for i, case in enumerate(cases):
                 done(i, _guarded(function, i, case))
             return results
-        context = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods()
-                                              else "spawn")
+        forked = "fork" in multiprocessing.get_all_start_methods()
+        context = multiprocessing.get_context("fork" if forked else "spawn")
+        # forked workers inherit the cases: only their indices travel, and the driver does
+        # not spend a core pickling them while the workers run
+        _FORKED_WORK[:] = [function, cases]
         with ProcessPoolExecutor(max_workers=workers, mp_context=context,
                                  initializer=_one_thread_per_worker) as pool:
-            pending: dict[Future, int] = {pool.submit(_guarded, function, i, cases[i]): i for i in order}
+            pending: dict[Future, int] = {
+                (pool.submit(_inherited, i) if forked else pool.submit(_guarded, function, i, cases[i])): i
+                for i in order}
             try:
                 while pending:
                     finished, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -132,6 +146,7 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
                 raise
         return results
     finally:
+        _FORKED_WORK.clear()
         if bar is not None:
             bar.close()
 
