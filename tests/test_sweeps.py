@@ -219,7 +219,7 @@ def test_ctrl_c_keeps_the_finished_cases_and_says_how_to_resume(tmp_path):
 
 
 def test_a_case_key_is_the_same_from_a_source_tree_and_from_an_installed_package(tmp_path):
-    """Installed, ``hydro`` and ``seals`` sit inside ``ses_sim``; the code version must not count them twice."""
+    """Installed, ``hydro`` and ``seals`` sit inside ``ses_sim`` and the hydro file elsewhere: same keys."""
     import shutil
 
     from ses_sim.sweeps.study import code_version
@@ -229,13 +229,17 @@ def test_a_case_key_is_the_same_from_a_source_tree_and_from_an_installed_package
     shutil.copytree(repo / "ses_sim", tmp_path / "ses_sim", ignore=ignore)
     for sub in ("hydro", "seals"):
         shutil.copytree(repo / sub, tmp_path / "ses_sim" / sub, ignore=ignore)
-    probe = "import ses_sim, sys; from ses_sim.sweeps.study import code_version; print(ses_sim.__file__, code_version())"
+    study_file = _study_file(tmp_path, SMALL_STUDY)
+    probe = ("import ses_sim, sys; from ses_sim.sweeps.study import code_version, load_study, study_cases; "
+             f"print(ses_sim.__file__, code_version(), study_cases(load_study({str(study_file)!r}))[0].key)")
     r = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True, timeout=120,
                        env={**os.environ, "PYTHONPATH": str(tmp_path)})
     assert r.returncode == 0, r.stderr
-    where, version = r.stdout.split()
+    where, version, key = r.stdout.split()
     assert Path(where).resolve().is_relative_to(tmp_path.resolve())
     assert version == code_version()
+    # the case's key too: its hydro file lies elsewhere, with the same content
+    assert key == study_cases(load_study(study_file))[0].key
 
 
 def test_fractional_factorial_reports_the_real_factors_and_the_dummies(tmp_path):

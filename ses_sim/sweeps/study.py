@@ -349,8 +349,9 @@ def code_version() -> str:
 def study_cases(study: Study, model_name: str = "simulator") -> list[StudyCase]:
     """The cases of the design, each keyed by a hash of its fully resolved case and the code.
 
-    The resolved case is the vessel TOML after every value, the content of its hydro
-    file, the sea and the run settings (a case that cannot be resolved: the study's
+    The resolved case is the vessel TOML after every value (with the content of its hydro
+    file in place of its path: the same case from an installed package and from a source
+    tree is the same case), the sea and the run settings (a case that cannot be resolved: the study's
     base settings and its values).
     """
     x = design_matrix(study)
@@ -368,7 +369,7 @@ def study_cases(study: Study, model_name: str = "simulator") -> list[StudyCase]:
         if model_name == "simulator":
             try:
                 v, sea, run = resolve(study, dict(values), vessel)
-                resolved = (resolved_toml(v) + _hydro_digest(v, hydro_digests)
+                resolved = (_portable_toml(v) + _hydro_digest(v, hydro_digests)
                             + json.dumps(sea.model_dump(), sort_keys=True)
                             + json.dumps(run.model_dump(exclude={"keep_logs"}), sort_keys=True))
             except SesSimError:
@@ -376,6 +377,13 @@ def study_cases(study: Study, model_name: str = "simulator") -> list[StudyCase]:
         digest = hashlib.sha256(f"{model_name}\n{resolved}\n{outputs}\n{code}".encode()).hexdigest()[:24]
         cases.append(StudyCase(i, values, digest))
     return cases
+
+
+def _portable_toml(vessel: Vessel) -> str:
+    """The resolved vessel without where its hydro file lies (the key holds the file's content)."""
+    data = tomllib.loads(resolved_toml(vessel))
+    data.get("hydro", {}).pop("file", None)
+    return json.dumps(data, sort_keys=True, default=str)
 
 
 def _hydro_digest(vessel: Vessel, known: dict[str, str]) -> str:
