@@ -51,15 +51,6 @@ def _one_thread_per_worker() -> None:
     threadpool_limits(1)
 
 
-#: the function and the cases of the pool being run, for forked workers to read (:func:`_inherited`)
-_FORKED_WORK: list = []
-
-
-def _inherited(index: int) -> Any:
-    function, cases = _FORKED_WORK
-    return _guarded(function, index, cases[index])
-
-
 def _guarded(function: Callable[[Any], Any], index: int, case: Any) -> Any:
     try:
         return function(case)
@@ -125,16 +116,11 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
             for i, case in enumerate(cases):
                 done(i, _guarded(function, i, case))
             return results
-        forked = "fork" in multiprocessing.get_all_start_methods()
-        context = multiprocessing.get_context("fork" if forked else "spawn")
-        # forked workers inherit the cases: only their indices travel, and the driver does
-        # not spend a core pickling them while the workers run
-        _FORKED_WORK[:] = [function, cases]
+        context = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods()
+                                              else "spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=context,
                                  initializer=_one_thread_per_worker) as pool:
-            pending: dict[Future, int] = {
-                (pool.submit(_inherited, i) if forked else pool.submit(_guarded, function, i, cases[i])): i
-                for i in order}
+            pending: dict[Future, int] = {pool.submit(_guarded, function, i, cases[i]): i for i in order}
             try:
                 while pending:
                     finished, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -146,7 +132,6 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
                 raise
         return results
     finally:
-        _FORKED_WORK.clear()
         if bar is not None:
             bar.close()
 
