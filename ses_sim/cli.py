@@ -179,15 +179,10 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _sea(args, vessel, options):
-    from . import waves
-    from .run import irregular_head_sea
+    from .run import head_sea
 
-    if args.sea == "calm":
-        return waves.calm()
-    if args.sea == "regular":
-        return waves.regular(args.height, args.period, g=vessel.environment.g_m_s2)
-    return irregular_head_sea(vessel, args.sea, args.hs, args.tp, gamma=args.gamma, seed=args.seed, options=options,
-                              accept_cut=args.accept_spectrum_cut)
+    return head_sea(vessel, args.sea, options, height_m=args.height, period_s=args.period, hs_m=args.hs,
+                    tp_s=args.tp, gamma=args.gamma, seed=args.seed, accept_cut=args.accept_spectrum_cut)
 
 
 #: the range of every number ``ses-sim run`` takes (closed; out of it, or not finite, is refused);

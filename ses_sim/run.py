@@ -431,6 +431,21 @@ def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, 
                      omega_max=min(caps), g=g, speed_m_s=vessel.speed_m_s)
 
 
+def head_sea(vessel: Vessel, kind: str, options: RunOptions = RunOptions(), height_m: float = 0.5,
+             period_s: float = 4.0, hs_m: float = 0.5, tp_s: float = 6.0, gamma: float = 3.3, seed: int = 0,
+             accept_cut: bool = False) -> WaveComponents:
+    """The sea of a run by kind: ``"calm"``, ``"regular"`` (height, period) or a spectrum
+    (``"jonswap"``, ``"pm"``: Hs, Tp, γ, seed, through :func:`irregular_head_sea`)."""
+    from . import waves
+
+    if kind == "calm":
+        return waves.calm()
+    if kind == "regular":
+        return waves.regular(height_m, period_s, g=vessel.environment.g_m_s2)
+    return irregular_head_sea(vessel, kind, hs_m, tp_s, gamma=gamma, seed=seed, options=options,
+                              accept_cut=accept_cut)
+
+
 #: regular waves steeper than this (H/λ) break: the linear wave the model carries does not exist
 BREAKING_STEEPNESS = 1.0 / 7.0
 

@@ -34,20 +34,14 @@ def simulate_case(study: Study, case: StudyCase, log_dir: str | None = None) -> 
     from ..analysis.harmonics import harmonic_fits, whole_periods
     from ..analysis.rao import RaoOptions
     from ..analysis.statistics import station_acceleration
-    from ..run import COMPLETED, RunOptions, irregular_head_sea, simulate
+    from ..run import COMPLETED, RunOptions, head_sea, simulate
 
     t0 = time.perf_counter()
     vessel, sea_spec, run = resolve(study, case.value_dict())
     options = RunOptions(duration_s=run.duration_s, dt_s=run.dt_s, log_rate_hz=run.log_rate_hz, ramp_s=run.ramp_s,
                          progress=False)
-    g = vessel.environment.g_m_s2
-    if sea_spec.kind == "calm":
-        sea = waves.calm()
-    elif sea_spec.kind == "regular":
-        sea = waves.regular(sea_spec.height_m, sea_spec.period_s, g=g)
-    else:
-        sea = irregular_head_sea(vessel, sea_spec.kind, sea_spec.hs_m, sea_spec.tp_s, gamma=sea_spec.gamma,
-                                 seed=sea_spec.seed, options=options)
+    sea = head_sea(vessel, sea_spec.kind, options, height_m=sea_spec.height_m, period_s=sea_spec.period_s,
+                   hs_m=sea_spec.hs_m, tp_s=sea_spec.tp_s, gamma=sea_spec.gamma, seed=sea_spec.seed)
     log_path = None if log_dir is None else str(Path(log_dir) / f"{case.key}.mcap")
     result = simulate(vessel, sea, options, log_path=log_path)
     t1 = time.perf_counter()
