@@ -24,7 +24,7 @@ from .config import Vessel, resolved_toml, vessel_from_toml, vessel_toml_text
 from .equilibrium import Equilibrium, equilibrium_of, static_stiffness
 from .errors import ConfigError
 from .hull import HullHydrodynamics, attach_hydrodynamics, load_hull_hydrodynamics, read_hull_data
-from .integrator import STATUS_NOT_FINITE, STATUS_OK
+from .integrator import STATUS_FIRST_LIMIT, STATUS_NOT_FINITE, STATUS_OK
 from .log_channels import RunLogWriter, SealGeometry
 from .mcap_log import read_metadata
 from .summary import RunningStatistics
@@ -202,7 +202,7 @@ def simulate(
     model, kernel_half, radiation_ss, excitation = attach_hydrodynamics(equilibrium.model, hydro, sea, dt,
                                                                         memory=options.radiation_memory)
     layout = model.layout
-    check_static_stability(model, equilibrium)
+    stability = check_static_stability(model, equilibrium)
     y = np.concatenate([equilibrium.state(), np.zeros(radiation_ss.shape[0] - layout.n_dof)])
     y[layout.state("heave")] = options.initial_heave_m
     y[layout.state("pitch")] = options.initial_pitch_rad
@@ -292,8 +292,10 @@ def simulate(
         cause = layout.status_messages()[status]
         if status == STATUS_NOT_FINITE:
             bad = [n for n, v in zip(layout.state_names(y.size), y) if not np.isfinite(v)]
-            cause += (f" (first: {', '.join(bad[:3])}): reduce --dt, or check the vessel's stability and "
-                      "its hydro data (`ses-sim hydro inspect`)")
+            cause += (f" (first: {', '.join(bad[:3])}): reduce --dt, or check the vessel's stability ({stability}) "
+                      "and its hydro data (`ses-sim hydro inspect`)")
+        elif layout.limits[status - STATUS_FIRST_LIMIT].signal in ("heave", "pitch"):
+            cause += f" ({stability})"
         message = f"run stopped at t = {n_done * dt:.3f} s: {cause}{where}"
     else:
         result_status, message = COMPLETED, f"completed {n_done * dt:g} s"
@@ -352,25 +354,30 @@ def case_from_log(path: str | Path) -> tuple[Vessel, WaveComponents, RunOptions]
     return vessel, sea, options
 
 
-def check_static_stability(model, equilibrium: Equilibrium) -> None:
+def check_static_stability(model, equilibrium: Equilibrium) -> str:
     """Refuse a craft that is statically unstable at rest (:class:`ConfigError`, with the stiffness).
 
     The smallest eigenvalue of the symmetric part of :func:`ses_sim.equilibrium.static_stiffness`
     must not be negative (beyond round-off: a neutral mode, as in pitch of a closed
-    cushion on no hulls, passes).
+    cushion on no hulls, passes). Returns the pitch stability margin in words, for the
+    diagnosis of a run that diverges.
     """
     k = static_stiffness(model, equilibrium.state())
+    munk = float(model.param("radiation.c_inf")[3])
+    gravity = -float(model.param("rigid_body.mg_zg"))
     values = np.linalg.eigvals(k).real  # static divergence: an eigenvalue of K with negative real part
     if values.min() < -1e-6 * max(np.abs(values).max(), 1.0):
         mode = "pitch" if k[1, 1] <= 0.0 or k[0, 0] > 0.0 else "heave"
-        munk = float(model.param("radiation.c_inf")[3])
-        gravity = -float(model.param("rigid_body.mg_zg"))
         fix = ("lower the speed: the hulls' speed terms (the Munk moment) outweigh the waterplane"
                if munk < gravity else "lower mass.zg_m, or give the hulls more waterplane")
         raise ConfigError(
             f"{model.vessel.name}: statically unstable in {mode} at rest (pitch stiffness C55 = {k[1, 1]:.3g} "
             f"N m/rad, of which gravity -m g z_G = {gravity:.3g} N m and the hull's speed terms C∞,55 = "
             f"{munk:.3g} N m at {model.vessel.operation.speed_kn:g} kn): {fix}")
+    # what the water and the cushion give, before gravity and the speed terms take their share
+    restoring = k[1, 1] - gravity - munk
+    return (f"at rest the pitch stiffness C55 = {k[1, 1]:.3g} N m/rad is {k[1, 1] / restoring:.0%} of the "
+            f"{restoring:.3g} the water and the cushion give (gravity {gravity:.3g}, speed terms {munk:.3g})")
 
 
 def _progress(options: RunOptions, name: str):

@@ -59,3 +59,28 @@ def test_a_large_sea_stops_the_run_where_it_leaves_the_range(ses35):
     tr = r.traces
     inside = np.minimum(tr.hull_immersion.values, tr.wet_deck_clearance.values)
     assert inside[-1] <= 0.0 and np.all(inside[:-1] > 0.0)
+
+
+def test_a_divergence_names_the_pitch_stability_margin():
+    """A run that goes non-finite (here: a 0.1 s step the valves' acceleration filters cannot take)
+    says how much of the water's and the cushion's pitch stiffness is left at rest."""
+    import re
+
+    from ses_sim.config import with_value
+    from ses_sim.equilibrium import equilibrium_of, static_stiffness
+    from ses_sim.hull import attach_hydrodynamics, load_hull_hydrodynamics
+
+    vessel = with_value(load_vessel("ses35"), "ride_control.enabled", True, "test")
+    result = simulate(vessel, waves.calm(), RunOptions(duration_s=20.0, dt_s=0.1, log_rate_hz=10.0,
+                                                       initial_heave_m=0.1, progress=False))
+    assert result.status == "diverged" and "NaN" in result.message
+    found = re.search(r"pitch stiffness C55 = (\S+) N m/rad is (\d+)% of the (\S+) the water", result.message)
+    assert found, result.message
+    c55, share, restoring = float(found[1]), int(found[2]), float(found[3])
+    eq = equilibrium_of(vessel)
+    model = attach_hydrodynamics(eq.model, load_hull_hydrodynamics(vessel, eq), waves.calm(), 0.1)[0]
+    k55 = static_stiffness(model, eq.state())[1, 1]
+    gravity = vessel.mass.mass_kg * vessel.environment.g_m_s2 * vessel.mass.zg_m
+    munk = float(model.param("radiation.c_inf")[3])
+    assert c55 == pytest.approx(k55, rel=1e-2) and restoring == pytest.approx(k55 + gravity - munk, rel=1e-2)
+    assert share == round(100 * k55 / (k55 + gravity - munk))
