@@ -376,6 +376,8 @@ def check_static_stability(model, equilibrium: Equilibrium) -> str:
             f"{munk:.3g} N m at {model.vessel.operation.speed_kn:g} kn): {fix}")
     # what the water and the cushion give, before gravity and the speed terms take their share
     restoring = k[1, 1] - gravity - munk
+    if not restoring > 0.0:  # a neutral craft: a closed cushion with no hulls
+        return f"at rest the pitch stiffness C55 = {k[1, 1]:.3g} N m/rad; the water and the cushion give none"
     return (f"at rest the pitch stiffness C55 = {k[1, 1]:.3g} N m/rad is {k[1, 1] / restoring:.0%} of the "
             f"{restoring:.3g} the water and the cushion give (gravity {gravity:.3g}, speed terms {munk:.3g})")
 
