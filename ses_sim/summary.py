@@ -147,7 +147,8 @@ def summary_table(result) -> str:
         made = sea_statistics(result.sea)
         asked = spectrum_statistics(par["spectrum"], float(par["hs_m"]), float(par["tp_s"]), float(par["gamma"]))
         lines.append(f"  {'sea as made / asked':26s} Hs {made['hs_m']:.3g} / {asked['hs_m']:.3g} m "
-                     f"({made['hs_m'] / asked['hs_m'] - 1.0:+.0%}), Tz {made['tz_s']:.3g} / {asked['tz_s']:.3g} s "
+                     f"({made['hs_m'] / asked['hs_m'] - 1.0:+.0%}), Tz {made['tz_s']:.3g} / {asked['tz_s']:.3g} s, "
+                     f"Tp {made['tp_s']:.3g} / {float(par['tp_s']):.3g} s "
                      f"(the spectrum is cut where the step and the hydro data carry it)")
         # and the record the run met: a statistic that wants some peak periods of it
         if t_end - after >= 5.0 * float(par["tp_s"]):

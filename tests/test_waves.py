@@ -354,3 +354,12 @@ def test_run_record_does_not_depend_on_the_chunk_length():
     many = simulate(vessel, sea, RunOptions(duration_s=30.0, chunk_s=1.0, progress=False)).traces
     for name in one.data_vars:
         assert np.array_equal(one[name].values, many[name].values), name
+
+
+@pytest.mark.parametrize("spectrum, tp, duration, n", [("jonswap", 8.0, 200.0, 400), ("jonswap", 8.0, 3600.0, None),
+                                                       ("pm", 10.0, 10800.0, None)])
+def test_the_peak_period_as_made_is_the_one_asked_for(spectrum, tp, duration, n):
+    """Tp of the components (uniform grid, or one per equal-energy bin) within 3 % of the spectrum's."""
+    sea = waves.irregular(spectrum, 1.0, tp, seed=2, duration_s=duration, n_components=n)
+    assert waves.sea_statistics(sea)["tp_s"] == pytest.approx(tp, rel=0.03)
+    assert waves.sea_statistics(waves.regular(1.0, 5.0))["tp_s"] == pytest.approx(5.0)

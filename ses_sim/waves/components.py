@@ -206,10 +206,23 @@ def regular(height_m: float, period_s: float, phase_rad: float = 0.0,
 
 
 def sea_statistics(components: WaveComponents) -> dict[str, float]:
-    """Hs = 4√m0 [m] and Tz = 2π√(m0/m2) [s] of the components as made (absolute frequencies)."""
-    m0 = float(np.sum(components.amplitude**2) / 2.0)
-    m2 = float(np.sum(components.omega**2 * components.amplitude**2) / 2.0)
-    return {"hs_m": 4.0 * math.sqrt(m0), "tz_s": 2.0 * math.pi * math.sqrt(m0 / m2) if m2 > 0 else math.nan}
+    """Hs = 4√m0 [m], Tz = 2π√(m0/m2) [s] and Tp [s] of the components as made (absolute frequencies).
+
+    Tp is the period of the largest spectral density ``a²/(2Δω)``, each component standing
+    for the band between the midpoints to its neighbours.
+    """
+    a, w = components.amplitude, components.omega
+    m0 = float(np.sum(a**2) / 2.0)
+    m2 = float(np.sum(w**2 * a**2) / 2.0)
+    tp = 2.0 * math.pi / float(w[0]) if w.size == 1 else math.nan
+    if w.size >= 2:
+        order = np.argsort(w)
+        ws = w[order]
+        edges = np.concatenate(([1.5 * ws[0] - 0.5 * ws[1]], 0.5 * (ws[1:] + ws[:-1]), [1.5 * ws[-1] - 0.5 * ws[-2]]))
+        density = a[order] ** 2 / (2.0 * np.diff(edges))
+        tp = 2.0 * math.pi / float(ws[np.argmax(density)])
+    return {"hs_m": 4.0 * math.sqrt(m0), "tz_s": 2.0 * math.pi * math.sqrt(m0 / m2) if m2 > 0 else math.nan,
+            "tp_s": tp}
 
 
 # --------------------------------------------------------------------------
