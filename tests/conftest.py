@@ -1,8 +1,10 @@
-"""Shared fixtures: vessel dictionaries derived from the built-in ``ses35``."""
+"""Shared fixtures: vessel dictionaries derived from the built-in ``ses35``, and the CLI in a subprocess."""
 
 from __future__ import annotations
 
 import copy
+import subprocess
+import sys
 import tomllib
 from importlib import resources
 
@@ -49,3 +51,9 @@ def modified_ses35(**sections) -> Vessel:
             d[k] = v
     path = str(resources.files("ses_sim.vessels") / "ses35.toml")
     return vessel_from_dict(d, source="ses35-modified", source_path=path)
+
+
+def ses_sim_cli(*args, cwd=None, timeout=600):
+    """``ses-sim ARGS`` in a fresh interpreter: its exit status, stdout and stderr."""
+    return subprocess.run([sys.executable, "-m", "ses_sim", *args], capture_output=True, text=True, cwd=cwd,
+                          timeout=timeout)

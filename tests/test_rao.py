@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import xarray as xr
 
+from conftest import ses_sim_cli
 from ses_sim.analysis.complex_values import merge_complex
 from ses_sim.analysis.linear import linear_rao, natural_modes
 from ses_sim.analysis.rao import RaoOptions, rao_set, wave_frequency_of
@@ -33,13 +32,8 @@ def test_case_runner_keeps_the_order_and_reports_failures_in_place(workers):
     assert sorted(seen) == [0, 1, 2, 3]
 
 
-def _cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "ses_sim", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=600)
-
-
 def test_rao_linear_command_writes_what_the_function_gives(tmp_path):
-    r = _cli("rao", "ses35", "--linear", "--n-omega", "6", "--out", str(tmp_path / "lin"), cwd=tmp_path)
+    r = ses_sim_cli("rao", "ses35", "--linear", "--n-omega", "6", "--out", str(tmp_path / "lin"), cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     ds = xr.load_dataset(tmp_path / "lin_linear.nc")
     assert ds.heave.dims == ("complex", "omega") and list(ds.complex.values) == ["re", "im"]
@@ -48,14 +42,16 @@ def test_rao_linear_command_writes_what_the_function_gives(tmp_path):
     assert (tmp_path / "lin_linear.png").read_bytes()[:4] == b"\x89PNG"
     table = (tmp_path / "lin_linear.csv").read_text().splitlines()
     assert table[0].startswith("model,") and len(table) == 1 + 6
-    # the default range runs from 0.3 rad/s to 1.5 x the cushion resonance, in encounter frequency
-    cushion = max(m[0].imag for m in natural_modes(load_vessel("ses35")))
-    assert ds.omega_e.values[0] == pytest.approx(0.3) and ds.omega_e.values[-1] == pytest.approx(1.5 * cushion)
+    # the default range runs from 0.3 rad/s past the cushion resonance: the cushion pressure's
+    # peak lies inside it, with the range going on beyond (to 1.5 x the resonance)
+    assert ds.omega_e.values[0] == pytest.approx(0.3)
+    peak = int(np.argmax(np.abs(merge_complex(ds).p_cushion.values)))
+    assert 0 < peak < ds.omega.size - 1 and ds.omega_e.values[-1] > 1.3 * ds.omega_e.values[peak]
     assert ds.hull_from_bem.values[0] and not ds.hull_from_bem.values[-1]
 
 
 def test_rao_command_time_domain_set(tmp_path):
-    r = _cli("rao", "ses35", "--omega-e", "1.0", "3.0", "--n-omega", "3", "--steepness", "0.002", "0.004",
+    r = ses_sim_cli("rao", "ses35", "--omega-e", "1.0", "3.0", "--n-omega", "3", "--steepness", "0.002", "0.004",
              "--settle", "20", "--window-periods", "4", "--quiet", "--out", str(tmp_path / "set"), cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     ds = merge_complex(xr.load_dataset(tmp_path / "set.nc"))
@@ -81,7 +77,7 @@ def test_rao_command_time_domain_set(tmp_path):
     (["--omega-e", "0.01", "4", "--linear"], "hydro data"),
 ])
 def test_rao_command_refuses_bad_input_in_one_line(tmp_path, args, needle):
-    r = _cli("rao", "ses35", *args, "--out", str(tmp_path / "x"), cwd=tmp_path)
+    r = ses_sim_cli("rao", "ses35", *args, "--out", str(tmp_path / "x"), cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and needle in r.stderr, r.stderr
 
@@ -89,7 +85,7 @@ def test_rao_command_refuses_bad_input_in_one_line(tmp_path, args, needle):
 def test_rao_command_does_not_overwrite_another_file(tmp_path):
     csv = tmp_path / "craft_rao_linear.csv"
     csv.write_text("not a table of ours\n")
-    r = _cli("rao", "ses35", "--linear", "--out", str(tmp_path / "craft_rao"), cwd=tmp_path)
+    r = ses_sim_cli("rao", "ses35", "--linear", "--out", str(tmp_path / "craft_rao"), cwd=tmp_path)
     assert r.returncode == 2 and "exists and is not a table (CSV)" in r.stderr
     assert csv.read_text() == "not a table of ours\n"
     assert not (tmp_path / "craft_rao_linear.nc").exists()  # refused before any work

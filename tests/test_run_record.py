@@ -22,13 +22,9 @@ from conftest import ses35_dict
 from ses_sim import waves
 from ses_sim.config import load_vessel, resolved_toml, vessel_from_dict, vessel_from_toml
 from ses_sim.errors import ConfigError
+from conftest import ses_sim_cli
 from ses_sim.mcap_log import read_log, read_metadata
 from ses_sim.run import COMPLETED, DIVERGED, RunOptions, case_from_log, simulate
-
-
-def ses_sim_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ses_sim", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=300)
 
 
 def _same_vessel(a, b) -> bool:

@@ -4,13 +4,12 @@ against the linear model's |RAO|² S."""
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import xarray as xr
 
+from conftest import ses_sim_cli
 from ses_sim import waves
 from ses_sim.analysis import statistics as st
 from ses_sim.config import load_vessel, with_value
@@ -87,8 +86,7 @@ def test_irregular_response_matches_the_linear_prediction_within_the_welch_band(
 
 def test_stats_command(tmp_path):
     def cli(*args):
-        return subprocess.run([sys.executable, "-m", "ses_sim", *args], cwd=tmp_path, capture_output=True,
-                              text=True, timeout=600)
+        return ses_sim_cli(*args, cwd=tmp_path)
 
     r = cli("run", "ses35", "--duration", "200", "--log-rate", "20", "--quiet", "--out", "r.mcap")
     assert r.returncode == 0, r.stderr
