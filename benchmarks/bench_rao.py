@@ -39,8 +39,10 @@ STEEPNESS = (0.01, 0.03, 0.05)
 CHANNELS = ("heave", "pitch", "p_cushion", "p_bag", "acc_cg")
 
 
-def _agreement(speed_kn: float, tail: bool = False) -> dict:
+def _agreement(speed_kn: float, tail: bool = False, **hydro) -> dict:
     vessel = with_value(load_vessel("ses35"), "operation.speed_kn", speed_kn, "bench")
+    for name, value in hydro.items():  # another fit tolerance or radiation model, for comparison
+        vessel = with_value(vessel, f"hydro.{name}", value, "bench")
     g = vessel.environment.g_m_s2
     top = float(read_hull_data(vessel)[0].omega.max())
     we = np.linspace(top, 14.0, 12) if tail else np.linspace(0.4, top, 24)
@@ -56,10 +58,25 @@ def _agreement(speed_kn: float, tail: bool = False) -> dict:
         out[name] = {"magnitude_share_of_peak": float(err.max()), "at_omega_e": float(we[err.argmax()]),
                      "phase_deg": float(np.abs(np.degrees(np.angle(b[big] / a[big]))).max())}
     eq = equilibrium_of(vessel)
-    out["state_space_states"] = int(cached_fit(speed_corrected(load_hull_hydrodynamics(vessel, eq),
+    out["state_space_states"] = 0 if vessel.hydro.radiation == "convolution" else int(cached_fit(speed_corrected(load_hull_hydrodynamics(vessel, eq),
                                                                 vessel.speed_m_s),
                                                vessel.hydro.state_space_tolerance).shape[0] - 2)
     return out
+
+
+def _step_cost() -> dict:
+    """Integration time per RK4 step [µs] at the old and the new default fit tolerance, side by side."""
+    from ses_sim.run import RunOptions, irregular_head_sea, simulate
+
+    options = RunOptions(duration_s=120.0, progress=False, keep_traces=False)
+    vessels = {tol: with_value(load_vessel("ses35"), "hydro.state_space_tolerance", tol, "bench")
+               for tol in (0.01, 0.005)}
+    sea = irregular_head_sea(vessels[0.01], "jonswap", 0.5, 6.0, seed=1, options=options)
+    best = {tol: np.inf for tol in vessels}
+    for _ in range(8):  # the first round compiles and fits; alternate, keep the best
+        for tol, v in vessels.items():
+            best[tol] = min(best[tol], simulate(v, sea, options).timings["integration"] / (120.0 / 0.005))
+    return {str(tol): 1e6 * t for tol, t in best.items()}
 
 
 def main() -> None:
@@ -82,10 +99,13 @@ def main() -> None:
     linear_rao(vessel, omega, above_data="tail")
     t_linear = time.perf_counter() - t0
     agreement = {"0 kn": _agreement(0.0), "50 kn": _agreement(50.0),
-                 "50 kn, above the BEM data (hull tails)": _agreement(50.0, tail=True)}
+                 "50 kn, above the BEM data (hull tails)": _agreement(50.0, tail=True),
+                 "50 kn, the old default fit tolerance 0.01": _agreement(50.0, state_space_tolerance=0.01),
+                 "50 kn, direct convolution": _agreement(50.0, radiation="convolution")}
+    step_us = _step_cost()
     res = {"machine": machine_info(), "cases": int(omega.size * len(STEEPNESS)), "serial_s": t_serial,
            "parallel_2_s": t_parallel, "ratio": t_serial / t_parallel, "same_results": same, "status": status,
-           "linear_s": t_linear, "agreement": agreement, "options": repr(RaoOptions())}
+           "linear_s": t_linear, "agreement": agreement, "step_us_by_tolerance": step_us, "options": repr(RaoOptions())}
     lines = [
         "# RAO sets: parallel against serial, the linear model, time domain against linear",
         "",
@@ -116,6 +136,9 @@ def main() -> None:
             lines.append(f"| {kn} | {a['omega_e'][0]:.2g}–{a['omega_e'][1]:.2g} ({a['n']}) | "
                          f"{a['state_space_states']} | {name} | {c['magnitude_share_of_peak']:.2%} | "
                          f"{c['at_omega_e']:.2f} | {c['phase_deg']:.2f} |")
+    lines += ["", f"Step cost of the state-space run (integration per RK4 step, best of 8 alternating 120 s runs): "
+              f"{step_us['0.01']:.2f} µs at the old tolerance 0.01, {step_us['0.005']:.2f} µs at the default 0.005 "
+              f"(×{step_us['0.005'] / step_us['0.01']:.2f})."]
     lines += ["", "Criterion (issue 10): 0.5 % of the peak and 1° for heave, pitch and cushion pressure, on the "
               "BEM data. Above them the linear model continues A and B with the tails the kernels and the fit "
               "assume (B ∝ ω⁻³, A − A∞ ∝ ω⁻²); the cushion resonance of ses35 at 50 kn (8.9 rad/s) lies there."]
