@@ -29,6 +29,8 @@ import xarray as xr
 import capytaine as cpt
 from capytaine.meshes.abstract_meshes import AbstractMesh
 
+from .geometry import wigley_half_breadth  # noqa: F401  (one Wigley form, for the meshes and the sections)
+
 #: Panels per wavelength used for the resolution criterion (panel <= lambda/8).
 PANELS_PER_WAVELENGTH = 8.0
 
@@ -189,36 +191,6 @@ def demihull_lid(length_m: float, beam_m: float, draft_m: float,
         half = _grid_rectangle_down(x_shift - half_len, x_shift + half_len,
                                     -beam_m / 2, 0.0, z, nx, ny // 2)
     return cpt.ReflectionSymmetricMesh(half, plane="xOz", name="demihull_lid")
-
-
-def wigley_half_breadth(x_m: np.ndarray, z_m: np.ndarray, length_m: float, beam_m: float,
-                        draft_m: float) -> np.ndarray:
-    """Half-breadth of the Wigley hull in hull axes [m].
-
-    ``y(x, z) = (B/2) (1 - (2x/L)^2) (1 - (z/T)^2)`` for ``|x| <= L/2`` and
-    ``-T <= z <= 0`` (the classic parabolic Wigley form, with no ``z^2 x^2``
-    correction terms), continued wall-sided above the waterline:
-    ``y(x, z > 0) = y(x, 0)``. That continuation is smooth (``∂y/∂z = 0`` at
-    ``z = 0``) and only matters for a trimmed hull. Zero outside the hull.
-
-    Parameters
-    ----------
-    x_m, z_m : array
-        Longitudinal and vertical positions in hull axes [m] (broadcast).
-    length_m, beam_m, draft_m : float
-        L, B and T [m].
-
-    Returns
-    -------
-    numpy.ndarray
-        Half-breadth >= 0 [m]. Integrals: displaced volume (4/9) L B T,
-        waterplane area (2/3) L B, ∫x² dA = B L³/30, centre of buoyancy at
-        z = -3T/8.
-    """
-    xi = 2.0 * np.asarray(x_m, dtype=float) / length_m
-    zeta = np.minimum(np.asarray(z_m, dtype=float), 0.0) / draft_m
-    inside = (np.abs(xi) <= 1.0) & (zeta >= -1.0)
-    return np.where(inside, beam_m / 2 * (1.0 - xi**2) * (1.0 - zeta**2), 0.0)
 
 
 def _wigley_grid(length_m: float, beam_m: float, depth_m: float, freeboard_m: float,

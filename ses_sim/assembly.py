@@ -213,11 +213,11 @@ class Layout:
 
     @staticmethod
     def _signal_args(stage: Stage) -> list[str]:
-        return [a for a in stage.args if not a.startswith(("p.", "P@", "rt.", "offset."))]
+        return [a for a in stage.args if not a.startswith(("p.", "P@", "W@", "rt.", "offset."))]
 
 
 # --- code generation -------------------------------------------------------------
-def _arg_code(layout: Layout, sub: Subsystem, arg: str) -> str:
+def _arg_code(layout: Layout, sub: Subsystem, arg: str, constants: dict[tuple[int, ...], str]) -> str:
     if arg.startswith(("p.", "P@")):
         m = re.fullmatch(r"(?:p\.|P@)(\w+)(?:\[(\d+)\])?", arg)
         if m is None or f"{sub.name}.{m.group(1)}" not in layout.parameter_offsets:
@@ -231,6 +231,13 @@ def _arg_code(layout: Layout, sub: Subsystem, arg: str) -> str:
     if arg.startswith("P@"):
         off, _ = layout.parameter_offsets[f"{sub.name}.{arg[2:]}"]
         return f"P, {off}"
+    if arg.startswith("W@"):
+        # the wave row and a tuple of the columns: a term per station, however many
+        columns = [layout.wave_column[t.name] for t in sub.wave_terms() if t.name.startswith(arg[2:])]
+        if not columns:
+            raise LayoutError(f"{sub.name}: {arg} names no wave term of the subsystem")
+        # numba freezes a global array of the generated module into the code
+        return "w, " + constants.setdefault(tuple(columns), f"_WAVE_COLUMNS_{len(constants)}")
     if arg.startswith("rt."):
         if arg[3:] not in RUNTIME_ARGS:
             raise LayoutError(f"{sub.name}: unknown run-time argument {arg}")
@@ -244,6 +251,7 @@ def _arg_code(layout: Layout, sub: Subsystem, arg: str) -> str:
 def generate_source(layout: Layout) -> str:
     """Text of the generated module: ``evaluate``, its helpers and the RK4 loop."""
     imports: dict[tuple[str, str], str] = {}
+    constants: dict[tuple[int, ...], str] = {}
     body: list[str] = []
     for i, st in enumerate(layout.states):
         body.append(f"{_ident(st.name)} = y[{i}]")
@@ -256,7 +264,7 @@ def generate_source(layout: Layout) -> str:
             py = getattr(fn, "py_func", fn)
             key = (py.__module__, py.__name__)
             alias = imports.setdefault(key, f"k{len(imports)}_{py.__name__}")
-            args = ", ".join(_arg_code(layout, sub, a) for a in stage.args)
+            args = ", ".join(_arg_code(layout, sub, a, constants) for a in stage.args)
             outs = ", ".join(_ident(o) for o in stage.outputs)
             body.append(f"{outs} = {alias}({args})  # {sub.name}")
         else:
@@ -298,6 +306,8 @@ def generate_source(layout: Layout) -> str:
     ]
     for (mod, name), alias in sorted(imports.items(), key=lambda kv: kv[1]):
         lines.append(f"from {mod} import {name} as {alias}")
+    for columns, name in constants.items():
+        lines.append(f"{name} = np.array({list(columns)}, dtype=np.int64)")
     lines += [
         "",
         "",

@@ -20,7 +20,7 @@ import difflib
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Literal, NamedTuple
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -58,23 +58,79 @@ class Mass(_Strict):
     zg_m: Height = Field(description="CG height above the design waterline")
 
 
-class Hull(_Strict):
-    """Two identical box side hulls, symmetric about the centreplane."""
+class Sections(_Strict):
+    """An offset table of one side hull: half-breadths at stations and waterlines."""
 
-    shape: Literal["box"] = "box"
-    length_m: Length
-    beam_m: Annotated[float, Field(gt=0, le=50.0)] = Field(description="beam of one side hull")
-    draft_m: Annotated[float, Field(gt=0, le=30.0)] = Field(description="keel depth below the design waterline")
-    x_aft_m: Station = Field(description="x of the transom (aft end of the hulls)")
+    x_m: list[Station] = Field(description="stations, x forward from the CG, increasing; the hull ends at the first "
+                               "and last")
+    z_m: list[Height] = Field(description="waterlines, heights above the design waterline, increasing, the lowest "
+                              "at or below the keel")
+    half_breadth_m: list[list[Annotated[float, Field(ge=0.0, le=25.0)]]] = Field(
+        description="half-breadth of the hull at each station (row) and waterline (column), from its own centreplane")
+
+    @model_validator(mode="after")
+    def _table(self) -> "Sections":
+        for name, values in (("x_m", self.x_m), ("z_m", self.z_m)):
+            if len(values) < 2 or any(b <= a for a, b in zip(values, values[1:])):
+                raise ValueError(f"{name}: give at least two values, strictly increasing (got {values})")
+        if len(self.half_breadth_m) != len(self.x_m) or any(len(r) != len(self.z_m) for r in self.half_breadth_m):
+            raise ValueError(f"half_breadth_m: needs one row per station ({len(self.x_m)}) of one value per "
+                             f"waterline ({len(self.z_m)})")
+        if not any(v > 0.0 for row in self.half_breadth_m for v in row):
+            raise ValueError("half_breadth_m: every half-breadth is zero: the hull has no volume")
+        return self
+
+
+HullKind = Literal["box", "wigley", "sections", "mesh"]
+
+
+class Hull(_Strict):
+    """Two identical side hulls, symmetric about the centreplane.
+
+    ``kind`` "box" and "wigley" take ``length_m``, ``beam_m``, ``draft_m`` and
+    ``x_aft_m``; "sections" an offset table; "mesh" a closed mesh file of one hull in
+    the vessel's axes (x forward from the CG, z up from the design waterline, y from
+    the hull's own centreplane). :func:`ses_sim.hull_geometry.hull_extent` gives the
+    extent of any kind.
+    """
+
+    kind: HullKind = "box"
+    length_m: Length | None = None
+    beam_m: Annotated[float, Field(gt=0, le=50.0)] | None = Field(None, description="beam of one side hull")
+    draft_m: Annotated[float, Field(gt=0, le=30.0)] | None = Field(
+        None, description="keel depth below the design waterline")
+    x_aft_m: Station | None = Field(None, description="x of the transom (aft end of the hulls)")
+    top_m: Annotated[float, Field(gt=0, le=50.0)] | None = Field(
+        None, description="box and Wigley: height of the hull's top above the design waterline (default: the wet deck)")
+    sections: Sections | None = None
+    mesh_file: str | None = Field(None, description="closed mesh of one hull (any format Capytaine or meshio reads), "
+                                  "relative to the TOML")
     spacing_m: Annotated[float, Field(gt=0, le=200.0)] = Field(description="centreline-to-centreline distance of the hulls")
+    restoring: Literal["linear", "nonlinear"] = Field(
+        "linear", description="hull buoyancy: linearised about the equilibrium, or integrated over the instantaneous "
+        "wetted hull under the incident wave (with the Froude-Krylov force)")
+    stations: Annotated[int, Field(ge=4, le=400)] = Field(
+        40, description="slices of the hull's section table (its hydrostatics and the nonlinear restoring)")
+    level_spacing_m: Annotated[float, Field(gt=0, le=5.0)] | None = Field(
+        None, description="spacing of the section table's levels (default: a 20th of the draft, or of the height of "
+        "the sections or mesh over 40)")
+
+    @model_validator(mode="after")
+    def _kind_inputs(self) -> "Hull":
+        dims = ("length_m", "beam_m", "draft_m", "x_aft_m")
+        given = {k for k in dims + ("top_m", "sections", "mesh_file") if getattr(self, k) is not None}
+        needs = {"box": set(dims), "wigley": set(dims), "sections": {"sections"}, "mesh": {"mesh_file"}}[self.kind]
+        allowed = needs | ({"top_m"} if self.kind in ("box", "wigley") else set())
+        missing, extra = sorted(needs - given), sorted(given - allowed)
+        if missing:
+            raise ValueError(f"{missing[0]}: a {self.kind} hull needs it")
+        if extra:
+            raise ValueError(f"{extra[0]}: not used by a {self.kind} hull (hull.kind = {self.kind!r}): remove it")
+        return self
 
     @property
     def x_fwd_m(self) -> float:
         return self.x_aft_m + self.length_m
-
-    @property
-    def x_mid_m(self) -> float:
-        return self.x_aft_m + 0.5 * self.length_m
 
 
 class Hydro(_Strict):
@@ -204,6 +260,51 @@ class Operation(_Strict):
     speed_kn: Annotated[float, Field(ge=0, le=100.0)] = 0.0
 
 
+class HullExtent(NamedTuple):
+    """Where one side hull lies: its ends [m, x from the CG], keel depth below the design waterline [m] and
+    largest beam [m]."""
+
+    x_aft_m: float
+    x_fwd_m: float
+    draft_m: float
+    beam_m: float
+
+    @property
+    def length_m(self) -> float:
+        return self.x_fwd_m - self.x_aft_m
+
+
+def extent_from_config(hull: Hull) -> HullExtent | None:
+    """The extent of a box, Wigley or sectioned hull from its config; None for a mesh (read the file)."""
+    if hull.kind in ("box", "wigley"):
+        return HullExtent(hull.x_aft_m, hull.x_fwd_m, hull.draft_m, hull.beam_m)
+    if hull.kind == "sections":
+        t = hull.sections
+        wide = [k for k in range(len(t.z_m)) if any(row[k] > 0.0 for row in t.half_breadth_m)]
+        keel = t.z_m[max(wide[0] - 1, 0)]
+        return HullExtent(t.x_m[0], t.x_m[-1], -keel, 2.0 * max(max(row) for row in t.half_breadth_m))
+    return None
+
+
+def check_hull_fits(vessel: "Vessel", extent: HullExtent) -> None:
+    """Raise ValueError (one line) unless the cushion lies between the hulls and the seal edges above the keel."""
+    h, c = vessel.hull, vessel.cushion
+    if c.x_aft_m < extent.x_aft_m - 1e-9 or c.x_fwd_m > extent.x_fwd_m + 1e-9:
+        raise ValueError(
+            f"cushion.x_aft_m/x_fwd_m: the cushion ({c.x_aft_m} .. {c.x_fwd_m} m) must lie within the hulls "
+            f"({extent.x_aft_m:g} .. {extent.x_fwd_m:g} m): shorten the cushion or lengthen the hulls")
+    if c.beam_m > h.spacing_m - extent.beam_m + 1e-9:
+        raise ValueError(f"cushion.beam_m: {c.beam_m} m exceeds the clear space between the hulls' inner sides "
+                         f"(hull.spacing_m - the hull's largest beam = {h.spacing_m - extent.beam_m:g} m)")
+    if extent.draft_m <= 0.0:
+        raise ValueError(f"hull: the hull's lowest point is {-extent.draft_m:g} m above the design waterline: "
+                         "the hulls must reach below it")
+    for name, seal in (("bow_seal", vessel.bow_seal), ("stern_seal", vessel.stern_seal)):
+        if seal.edge_height_m <= -extent.draft_m:
+            raise ValueError(f"{name}.edge_height_m: {seal.edge_height_m} m is below the keel ({-extent.draft_m:g} m): "
+                             "a seal edge lies between the keel and the wet deck")
+
+
 class Vessel(_Strict):
     """A whole craft. See the module docstring for which values are inputs."""
 
@@ -225,25 +326,17 @@ class Vessel(_Strict):
 
     @model_validator(mode="after")
     def _geometry(self) -> "Vessel":
-        h, c = self.hull, self.cushion
+        c = self.cushion
         if c.x_fwd_m <= c.x_aft_m:
             raise ValueError("cushion.x_fwd_m: must be forward of cushion.x_aft_m")
-        if c.x_aft_m < h.x_aft_m or c.x_fwd_m > h.x_fwd_m:
-            raise ValueError(
-                f"cushion.x_aft_m/x_fwd_m: the cushion ({c.x_aft_m} .. {c.x_fwd_m} m) must lie within the hulls "
-                f"({h.x_aft_m} .. {h.x_fwd_m} m): shorten the cushion or lengthen hull.length_m"
-            )
-        if c.beam_m > h.spacing_m - h.beam_m + 1e-9:
-            raise ValueError("cushion.beam_m: exceeds the clear space between the hulls (hull.spacing_m - hull.beam_m)")
         if c.wet_deck_height_m <= 0.0:
             raise ValueError(f"cushion.wet_deck_height_m: {c.wet_deck_height_m} m puts the wet deck below the "
                              "waterline: the cushion needs it above the water")
         if c.wet_deck_height_m <= max(self.bow_seal.edge_height_m, self.stern_seal.edge_height_m):
             raise ValueError("cushion.wet_deck_height_m: must be above the seal edges")
-        for name, seal in (("bow_seal", self.bow_seal), ("stern_seal", self.stern_seal)):
-            if seal.edge_height_m <= -h.draft_m:
-                raise ValueError(f"{name}.edge_height_m: {seal.edge_height_m} m is below the keel ({-h.draft_m} m): "
-                                 "a seal edge lies between the keel and the wet deck")
+        extent = extent_from_config(self.hull)
+        if extent is not None:  # a mesh hull is checked when its file is read (ses_sim.hull_geometry)
+            check_hull_fits(self, extent)
         s = self.stern_seal
         if s.bag_volume_m3 < s.cushion_volume_taken_m3:
             raise ValueError(f"stern_seal.bag_volume_m3: {s.bag_volume_m3} m3 is smaller than the cushion volume "
@@ -261,7 +354,14 @@ class Vessel(_Strict):
     def hydro_path(self) -> Path | None:
         if not self.hydro.enabled or self.hydro.file is None:
             return None
-        p = Path(self.hydro.file)
+        return self._relative_to_source(self.hydro.file)
+
+    def mesh_path(self) -> Path | None:
+        """The hull's mesh file (``hull.kind = "mesh"``), relative to the TOML."""
+        return None if self.hull.mesh_file is None else self._relative_to_source(self.hull.mesh_file)
+
+    def _relative_to_source(self, name: str) -> Path:
+        p = Path(name)
         if not p.is_absolute() and self.source_path is not None:
             p = Path(self.source_path).parent / p
         return p
@@ -355,8 +455,8 @@ def vessel_toml_text(vessel: Vessel) -> str:
 def resolved_toml(vessel: Vessel) -> str:
     """The vessel as it is, after every override, as TOML that :func:`vessel_from_toml` loads back.
 
-    ``hydro.file`` is written as an absolute path, so that the text loads without the
-    folder of the original file.
+    ``hydro.file`` and ``hull.mesh_file`` are written as absolute paths, so that the text
+    loads without the folder of the original file.
     """
     import tomli_w
 
@@ -364,6 +464,8 @@ def resolved_toml(vessel: Vessel) -> str:
     path = vessel.hydro_path()
     if path is not None:
         data["hydro"]["file"] = str(Path(path).resolve())
+    if vessel.mesh_path() is not None:
+        data["hull"]["mesh_file"] = str(vessel.mesh_path().resolve())
     return tomli_w.dumps(data)
 
 

@@ -75,7 +75,9 @@ class Equilibrium:
     @property
     def draft_m(self) -> float:
         """Keel depth of the side hulls at x = 0 below the calm waterline [m]."""
-        return self.model.vessel.hull.draft_m - self.heave_m
+        from .hull_geometry import hull_extent
+
+        return hull_extent(self.model.vessel).draft_m - self.heave_m
 
     def output(self, name: str) -> float:
         return self.model.output(self.outputs, name)

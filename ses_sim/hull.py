@@ -23,7 +23,10 @@ import xarray as xr
 from .config import Vessel
 from .equilibrium import Equilibrium
 from .errors import HydroDataError
+from .hull_geometry import hull_extent, section_table
 from .hydro.dataset import load_hydro
+from .hydro.geometry import froude_krylov_long_wave
+from .hydro.geometry import hydrostatics as table_hydrostatics
 from .model import CraftModel
 from .subsystems.radiation import bandwidth as radiation_bandwidth
 from .subsystems.rigid_body import rigid_body_mass_matrix
@@ -101,23 +104,44 @@ def load_hull_hydrodynamics(vessel: Vessel, equilibrium: Equilibrium) -> HullHyd
     return HullHydrodynamics(ds, str(path), digest, vessel.hydro.kernel_duration_s)
 
 
+#: how far a hydro file's displaced volume and waterplane area may lie from the hull geometry's
+GEOMETRY_TOLERANCE = 0.02
+
+
 def check_hydro_matches(ds: xr.Dataset, vessel: Vessel, equilibrium: Equilibrium, source: str) -> None:
-    """Raise :class:`HydroDataError` if the BEM data was built for another draft or trim."""
-    h, env = vessel.hull, vessel.environment
-    for key, expected in (("length_m", h.length_m), ("beam_m", h.beam_m), ("rho", env.rho_water_kg_m3),
-                          ("g", env.g_m_s2)):
+    """Raise :class:`HydroDataError` if the BEM data was built for another hull, draft or trim.
+
+    The hull: the file's displaced volume and waterplane area (from its heave stiffness
+    ρ g A_wp) against the section table's at the file's draft and trim, within
+    :data:`GEOMETRY_TOLERANCE`. Then the draft and trim against the equilibrium.
+    """
+    env = vessel.environment
+    rebuild = f"rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`"
+    for key, expected in (("rho", env.rho_water_kg_m3), ("g", env.g_m_s2)):
         stored = float(ds.attrs.get(key, np.nan))
         if not abs(stored - expected) <= 1e-9 * max(1.0, abs(expected)):
             raise HydroDataError(f"hydro.file: {source} was built with {key} = {stored:g}, the vessel has "
-                                 f"{expected:g}: rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`")
+                                 f"{expected:g}: {rebuild}")
     draft = float(ds.attrs.get("draft_m", np.nan))
     trim = float(ds.attrs.get("trim_rad", np.nan))
+    if np.isfinite(draft) and np.isfinite(trim):
+        geometry = table_hydrostatics(section_table(vessel), hull_extent(vessel).draft_m - draft, trim,
+                                      env.rho_water_kg_m3, env.g_m_s2)
+        stored = {"displaced volume": float(ds["displaced_volume"]) if "displaced_volume" in ds else np.nan,
+                  "waterplane area": float(ds["hydrostatic_stiffness"].sel(influenced_dof="Heave", radiating_dof="Heave"))
+                  / (env.rho_water_kg_m3 * env.g_m_s2)}
+        for (what, value), own in zip(stored.items(), (geometry["displaced_volume"], geometry["waterplane_area"])):
+            if np.isfinite(value) and not abs(value - own) <= GEOMETRY_TOLERANCE * own:
+                raise HydroDataError(
+                    f"hydro.file: {source} has a {what} of {value:.4g} at its draft {draft:.3f} m, the hull geometry "
+                    f"({vessel.hull.kind}) {own:.4g} ({value / own - 1:+.1%}, beyond {GEOMETRY_TOLERANCE:.0%}): the "
+                    f"file is of another hull: {rebuild}, or correct [hull]")
     if not (abs(draft - equilibrium.draft_m) <= vessel.hydro.draft_tolerance_m
             and abs(trim - equilibrium.trim_rad) <= TRIM_TOLERANCE_RAD):
         raise HydroDataError(
             f"hydro.file: {source} was built at draft {draft:.3f} m, trim {np.degrees(trim):.3f} deg but the "
             f"equilibrium is at draft {equilibrium.draft_m:.3f} m, trim {np.degrees(equilibrium.trim_rad):.3f} deg: "
-            f"rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`, or accept the file's "
+            f"{rebuild}, or accept the file's "
             f"coefficients at this draft with a larger hydro.draft_tolerance_m (now {vessel.hydro.draft_tolerance_m:g})"
         )
 
@@ -141,6 +165,24 @@ def excitation_at(data: xr.Dataset, omega: np.ndarray) -> np.ndarray:
         phase = np.interp(omega, w, np.unwrap(np.angle(x)))
         out[:, j] = magnitude * np.exp(1j * phase)
     return out
+
+
+def wave_excitation(model: CraftModel, data: xr.Dataset, sea: WaveComponents) -> np.ndarray:
+    """The excitation the wave table sums, per unit amplitude, (n_components, 2) complex.
+
+    The BEM's (:func:`excitation_at`); with ``hull.restoring = "nonlinear"`` less the
+    long-wave Froude–Krylov part that the restoring integrates itself
+    (:func:`ses_sim.hydro.geometry.froude_krylov_long_wave`), so that at small amplitude
+    the two together are the BEM's excitation again.
+    """
+    excitation = excitation_at(data, sea.omega)
+    vessel = model.vessel
+    if vessel.hull.restoring == "nonlinear":
+        env = vessel.environment
+        excitation = excitation - froude_krylov_long_wave(
+            section_table(vessel), model.param("rigid_body.z3_eq"), model.param("rigid_body.z5_eq"),
+            sea.wavenumber, env.rho_water_kg_m3, env.g_m_s2)
+    return excitation
 
 
 def _pairs(da: xr.DataArray) -> np.ndarray:
@@ -306,7 +348,7 @@ def attach_hydrodynamics(
         "radiation.c_inf": c_inf.ravel(),
         "radiation.a_bandwidth": float(radiation_bandwidth(state_space)),
     })
-    excitation = excitation_at(data, sea.omega) if sea.n_components else None
+    excitation = wave_excitation(packed, data, sea) if sea.n_components else None
     return packed, kernel, state_space, excitation
 
 
@@ -320,7 +362,7 @@ def build_hull_hydrodynamics(vessel: Vessel, path: str | Path | None = None, pro
     """
     from .hydro.bem import solve_demihull
     from .hydro.dataset import write_hydro
-    from .hydro.mesh import box_demihull_mesh, max_panel_size, resolved_omega_max
+    from .hydro.mesh import demihull_mesh, max_panel_size, resolved_omega_max
 
     from .model import assemble
     from .equilibrium import solve_equilibrium
@@ -331,17 +373,21 @@ def build_hull_hydrodynamics(vessel: Vessel, path: str | Path | None = None, pro
     if out is None:
         raise HydroDataError(f"{vessel.name}: set hydro.file or give an output path")
     h, hy, env = vessel.hull, vessel.hydro, vessel.environment
-    if abs(h.x_mid_m) > 1e-9:
+    if h.kind not in ("box", "wigley"):
+        raise HydroDataError(f"hull.kind: the BEM runner meshes box and Wigley hulls; a {h.kind} hull is not "
+                             "supported yet")
+    x_mid = h.x_aft_m + 0.5 * h.length_m
+    if abs(x_mid) > 1e-9:
         raise HydroDataError("hull.x_aft_m: the BEM runner places the hulls centred on the CG (x_aft_m = "
                              f"-length_m/2 = {-h.length_m / 2}); an offset hull is not supported yet")
     eq = solve_equilibrium(assemble(vessel))
     # the largest panel of the mesh actually built (diagonals, clipping) sets the range
-    panel = max_panel_size(box_demihull_mesh(h.length_m, h.beam_m, eq.draft_m, hy.panel_size_m, eq.trim_rad))
+    panel = max_panel_size(demihull_mesh(h.length_m, h.beam_m, eq.draft_m, hy.panel_size_m, eq.trim_rad, shape=h.kind))
     omega = np.arange(hy.omega_min_rad_s, resolved_omega_max(panel, env.g_m_s2), hy.d_omega_rad_s)
     try:
         ds = solve_demihull(h.length_m, h.beam_m, eq.draft_m, eq.trim_rad, omega, hy.panel_size_m,
                             rho=env.rho_water_kg_m3, g=env.g_m_s2, n_hulls=2, lid=True, progress=progress,
-                            cache=True)
+                            cache=True, shape=h.kind)
     except ValueError as err:
         raise HydroDataError(f"hydro: {str(err).splitlines()[0]}") from None
     ds.attrs.update(vessel=vessel.name)

@@ -223,6 +223,7 @@ class SealGeometry:
     def from_vessel(cls, vessel) -> SealGeometry:
         """Geometry of a :class:`ses_sim.config.Vessel`, from the seal subsystems' own geometry."""
         from .subsystems.bow_fingers import finger_geometry
+        from .hull_geometry import hull_extent
         from .subsystems.stern_bag import bag_geometry
 
         x_finger, z_finger, cot_finger = finger_geometry(vessel)
@@ -234,7 +235,7 @@ class SealGeometry:
             x_bag_edge=x_bag,
             z_bag_edge=z_bag,
             tan_bag_slope=tan_bag,
-            x_transom=vessel.hull.x_aft_m,
+            x_transom=hull_extent(vessel).x_aft_m,
             z_wet_deck=vessel.cushion.wet_deck_height_m,
         )
 

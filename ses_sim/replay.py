@@ -75,6 +75,7 @@ import xarray as xr
 from . import waves
 from .config import Vessel, vessel_from_toml
 from .equilibrium import Equilibrium
+from .hull_geometry import hull_extent
 from .log_channels import FINGER_POINTS, PANEL_TITLES, SCALARS, SealGeometry, hull_pose
 from .mcap_log import read_log
 
@@ -184,7 +185,8 @@ class SceneGeometry:
         trim_eq_rad : float
             Equilibrium trim, bow down positive [rad].
         """
-        h, c = vessel.hull, vessel.cushion
+        # every hull kind is drawn as the box it fills (hull_extent)
+        h, c, e = vessel.hull, vessel.cushion, hull_extent(vessel)
 
         def pose(p: np.ndarray) -> np.ndarray:
             return _posed(p, heave_eq_m, trim_eq_rad)
@@ -192,17 +194,17 @@ class SceneGeometry:
         z_top = c.wet_deck_height_m + DECK_THICKNESS_M
         meshes = {}
         for name, side in (("demihull_port", 1.0), ("demihull_starboard", -1.0)):
-            y0 = side * (0.5 * h.spacing_m - 0.5 * h.beam_m)
-            y1 = side * (0.5 * h.spacing_m + 0.5 * h.beam_m)
-            v, n, t = _box((h.x_aft_m, h.x_fwd_m), tuple(sorted((y0, y1))), (-h.draft_m, z_top))
+            y0 = side * (0.5 * h.spacing_m - 0.5 * e.beam_m)
+            y1 = side * (0.5 * h.spacing_m + 0.5 * e.beam_m)
+            v, n, t = _box((e.x_aft_m, e.x_fwd_m), tuple(sorted((y0, y1))), (-e.draft_m, z_top))
             meshes[name] = (pose(v), _rotate_y(n, trim_eq_rad), t, _HULL_RGBA)
-        half_deck = 0.5 * h.spacing_m - 0.5 * h.beam_m
-        v, n, t = _box((h.x_aft_m, h.x_fwd_m), (-half_deck, half_deck), (c.wet_deck_height_m, z_top))
+        half_deck = 0.5 * h.spacing_m - 0.5 * e.beam_m
+        v, n, t = _box((e.x_aft_m, e.x_fwd_m), (-half_deck, half_deck), (c.wet_deck_height_m, z_top))
         meshes["wet_deck"] = (pose(v), _rotate_y(n, trim_eq_rad), t, _DECK_RGBA)
 
         seals = SealGeometry.from_vessel(vessel)
-        margin = 0.1 * h.length_m
-        n_grid = int(math.ceil((h.length_m + 2 * margin) / WAVE_GRID_SPACING_M)) + 1
+        margin = 0.1 * e.length_m
+        n_grid = int(math.ceil((e.length_m + 2 * margin) / WAVE_GRID_SPACING_M)) + 1
         return cls(
             meshes=meshes,
             seals=seals,
@@ -212,8 +214,8 @@ class SceneGeometry:
             trim_eq_rad=float(trim_eq_rad),
             bow_edge=pose([seals.x_finger_edge, 0.0, seals.z_finger_edge]),
             stern_edge=pose([seals.x_bag_edge, 0.0, seals.z_bag_edge]),
-            water_x=np.linspace(h.x_aft_m - margin, h.x_fwd_m + margin, n_grid),
-            water_half_width=0.5 * h.spacing_m + h.beam_m + margin,
+            water_x=np.linspace(e.x_aft_m - margin, e.x_fwd_m + margin, n_grid),
+            water_half_width=0.5 * h.spacing_m + e.beam_m + margin,
             x_seals=(c.x_aft_m, 0.0, c.x_fwd_m),
         )
 

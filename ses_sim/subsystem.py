@@ -78,6 +78,9 @@ class Stage:
       entry k;
     * ``"P@NAME"``: two arguments, the whole parameter vector and the offset of
       the array parameter NAME in it (for tables: no array slicing in the hot path);
+    * ``"W@PREFIX"``: two arguments, the wave row and a tuple of the columns of the
+      subsystem's wave terms whose names start with PREFIX, in declaration order
+      (a term per station of a hull, however many);
     * ``"rt.NAME"``: a run-time argument of the right-hand side: ``y``, ``dy``,
       ``memory_history``, ``h_mem``, ``radiation_ss``;
     * ``"offset.NAME"``: the index in ``y`` of the subsystem's state NAME;

@@ -7,7 +7,6 @@ from ses_sim import waves
 from ses_sim.equilibrium import solve_equilibrium
 from ses_sim.model import assemble, evaluate_at
 from ses_sim.plenum import air_density
-from ses_sim.subsystems.hydrostatics import hull_buoyancy
 from ses_sim.run import RunOptions, simulate
 
 
@@ -31,19 +30,6 @@ def test_force_and_moment_balance(ses35, eq):
     # symmetric cushion and hulls about the CG: no trim
     assert abs(eq.trim_rad) < 1e-9
     assert eq.output("f_seal_heave") == 0.0  # the bag's edge is clear of the water at rest
-
-
-def test_buoyancy_of_a_trimmed_box_is_exact(ses35):
-    h, env = ses35.hull, ses35.environment
-    rho_g = env.rho_water_kg_m3 * env.g_m_s2
-    f, m = hull_buoyancy(ses35, 0.1, 0.01)
-    # immersed depth draft - z3 + x z5 is linear and positive along the hull
-    assert f == pytest.approx(rho_g * 2 * h.beam_m * h.length_m * (h.draft_m - 0.1), rel=1e-12)
-    assert m == pytest.approx(-rho_g * 2 * h.beam_m * 0.01 * h.length_m**3 / 12, rel=1e-12)
-    # the keel emerges aft when trimmed far bow down: only the immersed part carries
-    f, _ = hull_buoyancy(ses35, 0.0, 0.1)
-    xz = -h.draft_m / 0.1
-    assert f == pytest.approx(rho_g * 2 * h.beam_m * 0.5 * 0.1 * (h.x_fwd_m - xz) ** 2, rel=1e-12)
 
 
 def test_steady_fan_flow_equals_leakage(ses35, eq):

@@ -67,7 +67,21 @@ def test_non_decaying_kernel_is_a_clear_error(hull):
 
 
 def test_hydro_built_for_another_hull_is_refused(hull, ses35):
+    """The file's displaced volume and waterplane (C33 / rho g) are checked against the hull geometry, within 2 %."""
+    from ses_sim.config import with_value
+    from ses_sim.hull import GEOMETRY_TOLERANCE
+
     eq = solve_equilibrium(assemble(ses35))
-    other = hull.data.assign_attrs(beam_m=0.6)
-    with pytest.raises(HydroDataError, match="beam_m"):
-        check_hydro_matches(other, ses35, eq, "test.nc")
+    check_hydro_matches(hull.data, ses35, eq, "test.nc")           # the shipped file is of this hull
+    for beam, refused in ((0.56 * (1 + 0.5 * GEOMETRY_TOLERANCE), False), (0.6, True)):
+        other_hull = with_value(with_value(ses35, "hull.spacing_m", 8.0 + beam, "test"), "hull.beam_m", beam, "test")
+        if refused:
+            with pytest.raises(HydroDataError, match=r"displaced volume of 27.*beyond 2%"):
+                check_hydro_matches(hull.data, other_hull, eq, "test.nc")
+        else:
+            check_hydro_matches(hull.data, other_hull, eq, "test.nc")
+    ds = hull.data.copy(deep=True)
+    ds["displaced_volume"] = ds["displaced_volume"] * np.nan      # a WAMIT file may have no volume: the waterplane
+    ds["hydrostatic_stiffness"] = ds["hydrostatic_stiffness"] * 1.05
+    with pytest.raises(HydroDataError, match="waterplane area"):
+        check_hydro_matches(ds, ses35, eq, "test.nc")

@@ -3,8 +3,10 @@
 ``tests/oracle/oracle.npz`` holds six 20 s ses35 runs made by ``make_oracle.py`` on
 the commit it names, before the right-hand side was assembled from subsystems: a
 calm free decay, a regular wave, and JONSWAP at 0 and 50 kn with both radiation
-models. Every channel the reference has must agree to 1e-12 of its own largest
-magnitude (the sums are now formed per subsystem, so the last bits may differ).
+models. Every channel the reference has must agree to 1e-10 of its own largest
+magnitude: the sums are now formed per subsystem, and the hulls' buoyancy at rest is
+the section table's sum (issue 12) instead of the box's closed form, equal to rounding,
+so the last bits differ (the most sensitive channel, the bag's feed flow, by ~1e-11).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).parent / "oracle"))
 import make_oracle  # noqa: E402
 
 REFERENCE = np.load(Path(__file__).parent / "oracle" / "oracle.npz")
-TOLERANCE = 1e-12
+TOLERANCE = 1e-10
 
 
 @pytest.mark.parametrize("case", list(make_oracle.CASES))

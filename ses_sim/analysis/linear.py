@@ -26,7 +26,7 @@ from scipy.interpolate import PchipInterpolator
 from ..config import Vessel
 from ..equilibrium import Equilibrium, equilibrium_of
 from ..errors import ConfigError
-from ..hull import DOFS, HullHydrodynamics, attach_hydrodynamics, excitation_at, load_hull_hydrodynamics, speed_corrected
+from ..hull import DOFS, HullHydrodynamics, attach_hydrodynamics, load_hull_hydrodynamics, speed_corrected
 from ..model import CraftModel
 from ..waves import WaveComponents, column_coefficients, encounter_frequency, wavenumber
 from ..hydro.forward_speed import ADDED_MASS_TAIL_POWER
@@ -218,15 +218,13 @@ def linear_rao(vessel: Vessel, omega: np.ndarray, hydro: HullHydrodynamics | Non
     k = wavenumber(omega, g)
     unit = WaveComponents(omega, np.ones_like(omega), np.zeros_like(omega), k, kind="custom")
     omega_e = encounter_frequency(unit, speed)
-    model, _, _, _ = attach_hydrodynamics(equilibrium.model, hydro, unit, 0.005, memory=False)
+    model, _, _, excitation = attach_hydrodynamics(equilibrium.model, hydro, unit, 0.005, memory=False)
     layout = model.layout
     if hydro is not None:
         data = speed_corrected(hydro, speed)
         impedance = memory_impedance(data, omega_e, above_data)
-        excitation = excitation_at(data, omega)
     else:
         impedance = np.zeros((omega.size, layout.n_dof, layout.n_dof), dtype=complex)
-        excitation = None
     columns = column_coefficients(unit, layout.wave_terms, excitation)[: len(layout.wave_terms)]
     lin = linearise(model, equilibrium.state(), np.abs(columns).max(axis=1) if columns.size else np.ones(0))
     _, outputs = frequency_response(lin, omega_e, columns, impedance,

@@ -1,16 +1,27 @@
-"""Hull hydrostatics: buoyancy of the two side hulls, linearised about the equilibrium.
+"""Hull hydrostatics: buoyancy of the two side hulls, linear or over the instantaneous wetted hull.
 
-``F = F0 − C η``: the buoyancy force and moment ``F0`` at the equilibrium draft and
-trim are exact for the box hulls (the equilibrium solves for them), the stiffness
-``C`` is the BEM mesh's at that draft (attached with the hydro file; zero until
-then, and zero with the hull hydrodynamics switched off).
+``hull.restoring = "linear"``: ``F = F0 − C η``. The buoyancy force and moment ``F0``
+at the equilibrium draft and trim come from the hull's section table
+(:mod:`ses_sim.hydro.geometry`; the equilibrium solves for them), the stiffness ``C``
+is the BEM mesh's at that draft (attached with the hydro file; zero until then, and
+zero with the hull hydrodynamics switched off).
+
+``hull.restoring = "nonlinear"``: the hydrostatic and incident-wave pressure under the
+wave surface, summed over the table's stations at every stage (docs/model.md, "Hull
+geometry and nonlinear restoring"); the excitation then keeps only what the BEM adds
+to that (:func:`ses_sim.hull.wave_excitation`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..hull_geometry import hull_extent, section_table
+from ..hydro.geometry import restoring, waterline_breadth
 from ..subsystem import Channel, Contribution, Limit, Stage, Subsystem, WaveTerm, kernel
+
+#: prefix of the wave terms at the section table's stations (nonlinear restoring)
+STATION_WAVE = "wave_hull_station_"
 
 
 @kernel
@@ -18,6 +29,57 @@ def hull_restoring(buoyancy0: float, moment0: float, c0: float, c1: float, c2: f
                    heave: float, pitch: float) -> tuple[float, float]:
     """Buoyancy force [N] and pitch moment [N m] at the motions from equilibrium (C row-major)."""
     return buoyancy0 - c0 * heave - c1 * pitch, moment0 - c2 * heave - c3 * pitch
+
+
+@kernel
+def hull_restoring_nonlinear(P, table: int, w, columns, rho_g: float, buoyancy0: float,
+                             z3: float, z5: float, heave: float, pitch: float) -> tuple[float, float, float]:
+    """Buoyancy force [N] and pitch moment [N m] over the wetted hull under the wave, and how far the force
+    departs from its linearisation about the equilibrium [N].
+
+    ``P[table:]`` is :meth:`ses_sim.hydro.geometry.SectionTable.packed` followed by the
+    waterline breadth at each station at rest; ``w[columns[i]]`` is the wave at station i.
+    Within a level cell the breadth is constant, so area and moment are exact there
+    (:func:`ses_sim.hydro.geometry.restoring` is the same sum, vectorised).
+    """
+    n_x = int(P[table])
+    n_z = int(P[table + 1])
+    z0 = P[table + 2]
+    dz = P[table + 3]
+    scale = rho_g * P[table + 4]
+    x0 = table + 5
+    a0 = x0 + n_x
+    q0 = a0 + n_x * n_z
+    b0 = q0 + n_x * n_z
+    half_t2 = 0.5 * z5 * z5
+    force = 0.0
+    moment = 0.0
+    linear = 0.0
+    for i in range(n_x):
+        x = P[x0 + i]
+        zeta = w[columns[i]]
+        linear += P[b0 + i] * (zeta - heave + x * pitch)
+        level = zeta - z3 + x * z5
+        u = (level - z0) / dz
+        if u <= 0.0:
+            continue
+        row = i * n_z
+        if u >= n_z - 1:
+            area = P[a0 + row + n_z - 1]
+            first = P[q0 + row + n_z - 1]
+            b = 0.0
+        else:
+            j = int(u)
+            t = (u - j) * dz
+            zj = z0 + j * dz
+            aj = P[a0 + row + j]
+            b = (P[a0 + row + j + 1] - aj) / dz
+            area = aj + b * t
+            first = P[q0 + row + j] + b * 0.5 * ((zj + t) * (zj + t) - zj * zj)
+        force += area + half_t2 * level * b
+        moment += x * area + z5 * first + half_t2 * x * level * b
+    force *= scale
+    return force, -scale * moment, force - (buoyancy0 + scale * linear)
 
 
 @kernel
@@ -33,80 +95,94 @@ def keel_immersion(draft: float, x_fwd: float, x_aft: float, z3: float, z5: floa
     return fwd, aft, max(fwd, aft)
 
 
-def _positive_part_moments(a: float, b: float, x0: float, x1: float) -> tuple[float, float]:
-    """∫ max(a + b x, 0) dx and ∫ x max(a + b x, 0) dx over [x0, x1], exactly."""
-    lo, hi = x0, x1
-    if b != 0.0:
-        xz = -a / b
-        if b > 0.0:
-            lo = min(max(lo, xz), hi)
-        else:
-            hi = max(min(hi, xz), lo)
-    elif a <= 0.0:
-        return 0.0, 0.0
-    m0 = a * (hi - lo) + 0.5 * b * (hi**2 - lo**2)
-    m1 = 0.5 * a * (hi**2 - lo**2) + b * (hi**3 - lo**3) / 3.0
-    return m0, m1
-
-
 def hull_buoyancy(vessel, z3: float, z5: float) -> tuple[float, float]:
-    """Buoyancy force [N] and its pitch moment [N m] of the two box hulls at heave z3, trim z5.
+    """Buoyancy force [N] and its pitch moment [N m] of the side hulls in calm water at heave z3, trim z5.
 
-    The immersed depth at x is ``draft − z3 + x z5`` (clipped at zero: an emerging
-    keel carries nothing). Zero when the hull hydrodynamics are switched off.
+    From the hull's section table (an emerging keel carries nothing). Zero when the
+    hull hydrodynamics are switched off.
     """
     if not vessel.hydro.enabled:
         return 0.0, 0.0
-    h, env = vessel.hull, vessel.environment
-    m0, m1 = _positive_part_moments(h.draft_m - z3, z5, h.x_aft_m, h.x_fwd_m)
-    rho_g_b = env.rho_water_kg_m3 * env.g_m_s2 * 2.0 * h.beam_m
-    return rho_g_b * m0, -rho_g_b * m1
+    env = vessel.environment
+    force, moment, _ = restoring(section_table(vessel), z3, z5, 0.0, env.rho_water_kg_m3, env.g_m_s2)
+    return force, moment
 
 
 class Hydrostatics(Subsystem):
     name = "hydrostatics"
 
+    @property
+    def nonlinear(self) -> bool:
+        return self.vessel.hull.restoring == "nonlinear" and self.vessel.hydro.enabled
+
     def parameters(self):
         v = self.vessel
-        return {"buoyancy0": 0.0, "moment0": 0.0, "stiffness": np.zeros(4), "draft": v.hull.draft_m,
-                # the keel is checked where the wave is known, at the seal stations
-                "x_fwd": v.cushion.x_fwd_m, "x_aft": v.cushion.x_aft_m,
-                # with the hull hydrodynamics off there is no hull model to leave
-                "keel_limit": 0.0 if v.hydro.enabled else -1e300}
+        out = {"buoyancy0": 0.0, "moment0": 0.0, "stiffness": np.zeros(4), "draft": hull_extent(v).draft_m,
+               # the keel is checked where the wave is known, at the seal stations
+               "x_fwd": v.cushion.x_fwd_m, "x_aft": v.cushion.x_aft_m,
+               # with the hull hydrodynamics off there is no hull model to leave; the
+               # nonlinear restoring carries a hull out of the water
+               "keel_limit": 0.0 if v.hydro.enabled and not self.nonlinear else -1e300}
+        if self.nonlinear:
+            table = section_table(v)
+            # the breadths at rest follow the table; the equilibrium sets them
+            out.update(table=np.concatenate([table.packed(), np.zeros(table.x_m.size)]),
+                       rho_g=v.environment.rho_water_kg_m3 * v.environment.g_m_s2)
+        return out
 
     def stages(self):
-        return (Stage(hull_restoring, ("p.buoyancy0", "p.moment0", "p.stiffness[0]", "p.stiffness[1]",
-                                       "p.stiffness[2]", "p.stiffness[3]", "heave", "pitch"),
-                      ("f_hydrostatic_heave", "f_hydrostatic_pitch")),
+        if self.nonlinear:
+            restoring_stage = Stage(hull_restoring_nonlinear, ("P@table", f"W@{STATION_WAVE}", "p.rho_g",
+                                                               "p.buoyancy0", "z3", "z5", "heave", "pitch"),
+                                    ("f_hydrostatic_heave", "f_hydrostatic_pitch", "f_hydrostatic_nonlinear"))
+        else:
+            restoring_stage = Stage(hull_restoring, ("p.buoyancy0", "p.moment0", "p.stiffness[0]", "p.stiffness[1]",
+                                                     "p.stiffness[2]", "p.stiffness[3]", "heave", "pitch"),
+                                    ("f_hydrostatic_heave", "f_hydrostatic_pitch"))
+        return (restoring_stage,
                 Stage(keel_immersion, ("p.draft", "p.x_fwd", "p.x_aft", "z3", "z5", "wave_bow_seal",
                                        "wave_stern_seal"), ("keel_immersion_fwd", "keel_immersion_aft",
                                                             "hull_immersion")))
 
     def wave_terms(self):
         c = self.vessel.cushion
-        return (WaveTerm("wave_bow_seal", "elevation", x_m=c.x_fwd_m),
-                WaveTerm("wave_stern_seal", "elevation", x_m=c.x_aft_m))
+        terms = [WaveTerm("wave_bow_seal", "elevation", x_m=c.x_fwd_m),
+                 WaveTerm("wave_stern_seal", "elevation", x_m=c.x_aft_m)]
+        if self.nonlinear:
+            terms += [WaveTerm(f"{STATION_WAVE}{i}", "elevation", x_m=float(x))
+                      for i, x in enumerate(section_table(self.vessel).x_m)]
+        return tuple(terms)
 
     def limits(self):
         # a keel out of the water at one end now and then is reported (the summary); the
         # hulls out at both ends is a craft the linear hull model cannot carry
         return (Limit("hull_immersion", "the side hulls left the water (their keels clear of it at both seal "
-                      "stations), where the linear hull model no longer holds: a smaller sea, or a deeper hull",
-                      min_param="hydrostatics.keel_limit"),)
+                      "stations), where the linear hull model no longer holds: a smaller sea, a deeper hull, or "
+                      "hull.restoring = \"nonlinear\"", min_param="hydrostatics.keel_limit"),)
 
     def contributions(self):
         return (Contribution("f_hydrostatic_heave", "force_heave"), Contribution("f_hydrostatic_pitch", "force_pitch"))
 
     def channels(self):
-        return (Channel("f_hydrostatic_heave", "N", "hull buoyancy", "forces"),
-                Channel("f_hydrostatic_pitch", "N m", "hull buoyancy moment", "moments"),
-                Channel("keel_immersion_fwd", "m", "keel depth below the water at the bow seal station", "hull"),
-                Channel("keel_immersion_aft", "m", "keel depth below the water at the stern seal station", "hull"),
-                Channel("hull_immersion", "m", "the deeper of the two keel depths", "hull"))
+        out = [Channel("f_hydrostatic_heave", "N", "hull buoyancy" + (" and Froude-Krylov force" if self.nonlinear
+                                                                      else ""), "forces"),
+               Channel("f_hydrostatic_pitch", "N m", "hull buoyancy moment", "moments")]
+        if self.nonlinear:
+            out.append(Channel("f_hydrostatic_nonlinear", "N", "the hull force's departure from its linearisation "
+                               "about the equilibrium", "forces"))
+        return tuple(out) + (
+            Channel("keel_immersion_fwd", "m", "keel depth below the water at the bow seal station", "hull"),
+            Channel("keel_immersion_aft", "m", "keel depth below the water at the stern seal station", "hull"),
+            Channel("hull_immersion", "m", "the deeper of the two keel depths", "hull"))
 
     def equilibrium_parameters(self, trial):
-        f, m = hull_buoyancy(self.vessel, trial.unknowns["heave_eq"], trial.unknowns["trim_eq"])
-        return {"buoyancy0": f, "moment0": m}
+        z3, z5 = trial.unknowns["heave_eq"], trial.unknowns["trim_eq"]
+        f, m = hull_buoyancy(self.vessel, z3, z5)
+        out = {"buoyancy0": f, "moment0": m}
+        if self.nonlinear:
+            table = section_table(self.vessel)
+            out["table"] = np.concatenate([table.packed(), waterline_breadth(table, z3, z5)])
+        return out
 
 
 def make(vessel) -> list[Subsystem]:

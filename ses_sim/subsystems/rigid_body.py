@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..hull_geometry import hull_extent
 from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, Unknown, WaveTerm, kernel
 
 #: the run stops when the motions leave this range
@@ -74,8 +75,8 @@ class RigidBody(Subsystem):
             "weight": weight,
             "mg_zg": weight * v.mass.zg_m,
             "minv": np.linalg.inv(rigid_body_mass_matrix(v)).ravel(),  # (M + A∞)⁻¹ once the hull is attached
-            "x_bow_end": v.hull.x_fwd_m,
-            "x_stern_end": v.hull.x_aft_m,
+            "x_bow_end": hull_extent(v).x_fwd_m,
+            "x_stern_end": hull_extent(v).x_aft_m,
         }
 
     def stages(self):
@@ -124,7 +125,7 @@ class RigidBody(Subsystem):
 
     def residuals(self, trial, derivative):
         g = self.vessel.environment.g_m_s2
-        return (derivative["heave_velocity"] / g, derivative["pitch_rate"] * self.vessel.hull.length_m / g)
+        return (derivative["heave_velocity"] / g, derivative["pitch_rate"] * hull_extent(self.vessel).length_m / g)
 
 
 def make(vessel) -> list[Subsystem]:

@@ -380,24 +380,26 @@ def study_cases(study: Study, model_name: str = "simulator") -> list[StudyCase]:
 
 
 def _portable_toml(vessel: Vessel) -> str:
-    """The resolved vessel without where its hydro file lies (the key holds the file's content)."""
+    """The resolved vessel without where its hydro and mesh files lie (the key holds their content)."""
     data = tomllib.loads(resolved_toml(vessel))
     data.get("hydro", {}).pop("file", None)
+    data.get("hull", {}).pop("mesh_file", None)
     return json.dumps(data, sort_keys=True, default=str)
 
 
 def _hydro_digest(vessel: Vessel, known: dict[str, str]) -> str:
-    """SHA-256 of the vessel's hydro file (a file rebuilt in place makes other cases), once per path."""
-    path = vessel.hydro_path() if vessel.hydro.enabled else None
-    if path is None:
-        return ""
-    key = str(path)
-    if key not in known:
-        try:
-            known[key] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
-        except OSError:
-            known[key] = "missing"  # the case fails when it runs and says why
-    return known[key]
+    """SHA-256 of the vessel's hydro file and hull mesh (a file rebuilt in place makes other cases), once per path."""
+    paths = [vessel.hydro_path() if vessel.hydro.enabled else None, vessel.mesh_path()]
+    digests = []
+    for path in (p for p in paths if p is not None):
+        key = str(path)
+        if key not in known:
+            try:
+                known[key] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+            except OSError:
+                known[key] = "missing"  # the case fails when it runs and says why
+        digests.append(known[key])
+    return " ".join(digests)
 
 
 def resolve(study: Study, values: dict[str, float], vessel: Vessel | None = None):

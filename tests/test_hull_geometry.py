@@ -1,0 +1,160 @@
+"""Hull geometry: section tables of every hull kind against closed forms, and the nonlinear restoring.
+
+The reference is the box in closed form (:func:`box_restoring`): the same small-angle
+strip model as :func:`ses_sim.hydro.geometry.restoring` (vertical sections, the
+buoyancy's shift when they tilt), integrated exactly along the hull.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.polynomial import Polynomial
+
+from ses_sim.config import with_value
+from ses_sim.hydro import geometry as geo
+from ses_sim.hull_geometry import section_table
+from ses_sim.subsystems.hydrostatics import hull_buoyancy
+
+RHO, G = 1025.0, 9.81
+L, B, T, TOP, X_AFT = 35.0, 0.56, 0.70, 1.5, -17.5
+
+
+def box_restoring(heave, trim, zeta=0.0, n_hulls=2):
+    """Force and moment of the box hulls under a level ``zeta``, in closed form (polynomials in x)."""
+    x = Polynomial([0.0, 1.0])
+    level = zeta - heave + trim * x                     # local water level w(x) in hull axes
+    depth = level + T
+    a, b = depth.coef[0], depth.coef[1] if depth.coef.size > 1 else 0.0
+    lo, hi = X_AFT, X_AFT + L
+    if b != 0.0:
+        xz = -a / b
+        lo, hi = (max(lo, xz), hi) if b > 0 else (lo, min(hi, xz))
+    elif a <= 0.0:
+        return 0.0, 0.0
+    if hi <= lo:
+        return 0.0, 0.0
+    scale = RHO * G * n_hulls * B
+    force = (depth + 0.5 * trim**2 * level).integ()
+    moment = (x * depth + trim * 0.5 * (level**2 - T**2) + 0.5 * trim**2 * x * level).integ()
+    return scale * (force(hi) - force(lo)), -scale * (moment(hi) - moment(lo))
+
+
+def closed_box_mesh(nx=24, ny=4, nz=8):
+    """The box hull as a closed, outward-oriented quad mesh (vertices, faces), via Capytaine."""
+    cpt = pytest.importorskip("capytaine")
+    m = cpt.mesh_parallelepiped(size=(L, B, T + TOP), center=(X_AFT + L / 2, 0.0, (TOP - T) / 2),
+                                resolution=(nx, ny, nz)).merged()
+    return np.asarray(m.vertices), np.asarray(m.faces)
+
+
+@pytest.mark.parametrize("heave, trim", [(0.0, 0.0), (0.1, 0.01), (-0.4, -0.02), (-1.0, 0.0)])
+def test_immersed_box_of_every_kind_is_the_closed_form(heave, trim):
+    """Fully immersed, a box's section area is linear in x: the force is exact for every kind; the moment's
+    integrand is quadratic in x, so the midpoint sum is low by (Δx/L)² of its trim part (the stated error)."""
+    reference = box_restoring(heave, trim)
+    n = 16
+    tables = {"box": geo.box_table(L, B, T, X_AFT, TOP, n),
+              "sections": geo.sections_table([X_AFT, X_AFT + L], [-T, TOP], [[B / 2, B / 2]] * 2, n),
+              "mesh": geo.mesh_table(*closed_box_mesh(), n_stations=n)}
+    # the moment's integrand has x² coefficient trim + trim³: the midpoint sum misses (L³/12n²) of it
+    trim_part = RHO * G * 2 * B * (trim + trim**3) * L**3 / 12
+    for kind, table in tables.items():
+        f, m, _ = geo.restoring(table, heave, trim, 0.0, RHO, G)
+        assert f == pytest.approx(reference[0], rel=1e-11), kind
+        assert m == pytest.approx(reference[1] + trim_part / n**2, rel=1e-9, abs=1e-6), kind
+
+
+def test_the_tilt_of_the_sections_is_in_the_moment():
+    """The ``z5 Q`` term (the V z_B part of C55) and the z5² terms are there: without them the moment differs."""
+    f, m, _ = geo.restoring(geo.box_table(L, B, T, X_AFT, TOP, 400), 0.1, 0.01, 0.0, RHO, G)
+    x = np.linspace(X_AFT, X_AFT + L, 200001)
+    without_tilt = -RHO * G * 2 * B * np.trapezoid(x * (T - 0.1 + 0.01 * x), x)
+    assert abs(m / without_tilt - 1) > 1e-3 and m == pytest.approx(box_restoring(0.1, 0.01)[1], rel=1e-5)
+
+
+def test_an_emerging_keel_converges_at_second_order_in_the_stations():
+    """Trimmed until the keel leaves the water aft: the midpoint sum converges to the closed form as 1/n²."""
+    heave, trim = 0.0, 0.05                             # the keel emerges aft of x = -14 m
+    exact = box_restoring(heave, trim)
+    errors = []
+    for n in (10, 20, 40, 80):
+        f, m, _ = geo.restoring(geo.box_table(L, B, T, X_AFT, TOP, n), heave, trim, 0.0, RHO, G)
+        errors.append(max(abs(f / exact[0] - 1), abs(m / exact[1] - 1)))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert errors[-1] < 1e-3 and np.all(orders > 1.6), (errors, orders)
+
+
+def test_a_box_out_of_the_water_carries_nothing_and_a_drowned_one_its_whole_volume():
+    table = geo.box_table(L, B, T, X_AFT, TOP, 16)
+    assert geo.restoring(table, T + 0.01, 0.0)[:2] == (0.0, 0.0)
+    assert geo.restoring(table, 5.0, 0.02)[:2] == (0.0, 0.0)
+    f, m, _ = geo.restoring(table, -(TOP + 3.0), 0.0, 0.0, RHO, G)
+    assert f == pytest.approx(RHO * G * 2 * L * B * (T + TOP), rel=1e-12) and m == pytest.approx(0.0, abs=1e-6)
+    # between the two, at zero trim, the buoyancy is rho g V of the clipped box
+    for heave in (0.3, -0.9):
+        assert geo.restoring(table, heave, 0.0, 0.0, RHO, G)[0] == pytest.approx(
+            RHO * G * 2 * L * B * (T - heave), rel=1e-12)
+
+
+def test_the_force_is_the_gradient_of_the_potential():
+    """Force and moment are −∂U/∂z3 and −∂U/∂z5 (what makes a free decay conserve energy), for a curved hull too."""
+    table = geo.wigley_table(L, B, T, X_AFT, TOP, 30)
+    zeta = 0.2 * np.sin(0.3 * table.x_m)
+    for heave, trim in ((0.1, 0.01), (0.5, -0.03), (-0.3, 0.02)):
+        f, m, _ = geo.restoring(table, heave, trim, zeta)
+        h = 1e-6
+        dz3 = (geo.restoring(table, heave + h, trim, zeta)[2] - geo.restoring(table, heave - h, trim, zeta)[2]) / (2 * h)
+        dz5 = (geo.restoring(table, heave, trim + h, zeta)[2] - geo.restoring(table, heave, trim - h, zeta)[2]) / (2 * h)
+        assert f == pytest.approx(-dz3, rel=1e-6) and m == pytest.approx(-dz5, rel=1e-6)
+
+
+def test_wigley_volume_and_waterplane_converge_to_the_closed_form():
+    errors = []
+    for n in (10, 20, 40):
+        hs = geo.hydrostatics(geo.wigley_table(L, B, T, X_AFT, TOP, n, dz_m=T / 40), 0.0, 0.0)
+        errors.append([hs["displaced_volume"] / (2 * 4 / 9 * L * B * T) - 1,
+                       hs["waterplane_area"] / (2 * 2 / 3 * L * B) - 1,
+                       hs["waterplane_x2_moment"] / (2 * B * L**3 / 30) - 1])
+    errors = np.abs(np.array(errors))
+    assert np.all(errors[-1] < 2e-3), errors
+    # the midpoint rule along the hull: a quarter of the error per halving of the slices
+    assert np.all(errors[:-1, 1] / errors[1:, 1] > 3.5), errors
+
+
+def test_wigley_stiffness_against_capytaine_hydrostatics_of_the_same_mesh():
+    """C33 and C55 of the Wigley table against Capytaine's own hydrostatics of the Wigley mesh."""
+    cpt = pytest.importorskip("capytaine")
+    from ses_sim.hydro.mesh import wigley_demihull_mesh
+
+    mesh = wigley_demihull_mesh(L, B, T, 0.25)
+    body = cpt.FloatingBody(mesh=mesh, dofs=cpt.rigid_body_dofs(rotation_center=(0, 0, 0)), center_of_mass=(0, 0, 0))
+    theirs = np.asarray(body.compute_hydrostatic_stiffness(rho=RHO, g=G))
+    ours = geo.hydrostatics(geo.wigley_table(L, B, T, -L / 2, TOP, 80), 0.0, 0.0, RHO, G)["stiffness"] / 2
+    assert ours[0, 0] == pytest.approx(theirs[2, 2], rel=5e-3)
+    assert ours[1, 1] == pytest.approx(theirs[4, 4], rel=5e-3)
+
+
+def test_a_sectioned_hull_matches_the_form_it_was_lofted_from():
+    """An offset table of the Wigley form (41 stations, 12 waterlines) against the form itself."""
+    xs = np.linspace(-L / 2, L / 2, 41)
+    zs = np.concatenate([np.linspace(-T, 0.0, 11), [TOP]])
+    y = geo.wigley_half_breadth(xs[:, None], zs[None, :], L, B, T)
+    sections = geo.sections_table(xs, zs, y, 60, dz_m=T / 40)
+    exact = geo.hydrostatics(geo.wigley_table(L, B, T, -L / 2, TOP, 60, dz_m=T / 40), 0.0, 0.0)
+    ours = geo.hydrostatics(sections, 0.0, 0.0)
+    # linear between offsets: within a few per mille of the form at this table's spacing
+    assert ours["displaced_volume"] == pytest.approx(exact["displaced_volume"], rel=5e-3)
+    assert ours["waterplane_area"] == pytest.approx(exact["waterplane_area"], rel=1e-3)
+
+
+def test_the_vessel_equilibrium_reads_the_section_table(ses35):
+    """The ses35 equilibrium buoyancy is the box's closed form, for the box and for the same box as sections."""
+    as_sections = with_value(with_value(ses35, "hull", {"kind": "sections", "spacing_m": ses35.hull.spacing_m,
+                                                         "sections": {"x_m": [X_AFT, X_AFT + L], "z_m": [-T, 1.512],
+                                                                      "half_breadth_m": [[B / 2, B / 2]] * 2}},
+                                        "test"), "hydro.enabled", True, "test")
+    for vessel in (ses35, as_sections):
+        f, m = hull_buoyancy(vessel, 0.1, 0.0)
+        assert (f, m) == pytest.approx(box_restoring(0.1, 0.0), rel=1e-11, abs=1e-6)
+    assert section_table(as_sections).kind == "sections"
