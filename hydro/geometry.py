@@ -104,16 +104,16 @@ def _cell_values(table: SectionTable, level_m: np.ndarray):
     j = np.clip(np.floor(u).astype(int), 0, n_z - 2)
     t = np.clip(u - j, 0.0, 1.0) * dz               # height into the cell, clipped to the hull
     above = np.maximum(u - (n_z - 1), 0.0) * dz     # how far the water stands over the top
-    b = np.where(u >= 0.0, table.breadth_m[rows, j], 0.0)
-    b = np.where(u < n_z - 1, b, 0.0)
+    cell = table.breadth_m[rows, j]
     zj = table.z_m[j]
-    area = table.area_m2[rows, j] + b * t
-    area = np.where(u <= 0.0, 0.0, np.where(u >= n_z - 1, table.area_m2[:, -1], area))
-    moment = table.moment_m3[rows, j] + b * 0.5 * ((zj + t) ** 2 - zj ** 2)
-    moment = np.where(u <= 0.0, 0.0, np.where(u >= n_z - 1, table.moment_m3[:, -1], moment))
-    integral = table.integral_m3[rows, j] + table.area_m2[rows, j] * t + 0.5 * b * t * t
-    integral = np.where(u <= 0.0, 0.0, integral) + table.area_m2[:, -1] * above
-    return area, moment, integral, b
+    area = table.area_m2[rows, j] + cell * t
+    moment = table.moment_m3[rows, j] + cell * 0.5 * ((zj + t) ** 2 - zj ** 2)
+    integral = table.integral_m3[rows, j] + table.area_m2[rows, j] * t + 0.5 * cell * t * t
+    dry = u <= 0.0
+    area, moment, integral = (np.where(dry, 0.0, a) for a in (area, moment, integral))
+    # the breadth at the water: none below the keel or over the top
+    b = np.where(dry | (u >= n_z - 1), 0.0, cell)
+    return area, moment, integral + table.area_m2[:, -1] * above, b
 
 
 def restoring(table: SectionTable, heave_m: float, trim_rad: float, zeta_m=0.0, rho: float = 1025.0,

@@ -158,3 +158,92 @@ def test_the_vessel_equilibrium_reads_the_section_table(ses35):
         f, m = hull_buoyancy(vessel, 0.1, 0.0)
         assert (f, m) == pytest.approx(box_restoring(0.1, 0.0), rel=1e-11, abs=1e-6)
     assert section_table(as_sections).kind == "sections"
+
+
+# --- the nonlinear restoring in the time loop ---------------------------------------
+@pytest.fixture(scope="module")
+def nonlinear_ses35():
+    from conftest import modified_ses35
+
+    from ses_sim.equilibrium import equilibrium_of
+
+    vessel = modified_ses35(hull={"restoring": "nonlinear"})
+    return vessel, equilibrium_of(vessel)
+
+
+def test_the_kernel_gives_the_clipped_box_in_and_out_of_the_water(nonlinear_ses35):
+    """The generated right-hand side's hull force at large heave, with the water level at every station,
+    against the closed form: exact at zero trim (hull fully out of the water included), to the midpoint
+    sum's stated error at a trim."""
+    from ses_sim.model import evaluate_at
+    from ses_sim.subsystems.hydrostatics import STATION_WAVE
+
+    vessel, eq = nonlinear_ses35
+    model, layout = eq.model, eq.model.layout
+    stations = section_table(vessel).x_m
+    z3_eq = eq.heave_m
+    for heave, pitch, zeta in ((0.5, 0.0, 0.0), (1.0, 0.0, 0.0), (-0.8, 0.0, 0.2), (-0.2, 0.0, -0.1), (0.3, 0.02, 0.0), (0.75, 0.0, 0.0)):
+        y = eq.state()
+        y[layout.state("heave")], y[layout.state("pitch")] = heave, pitch
+        wave = {f"{STATION_WAVE}{i}": zeta for i in range(stations.size)}
+        _, o = evaluate_at(model, y, wave)
+        f, m = box_restoring(z3_eq + heave, eq.trim_rad + pitch, zeta)
+        assert model.output(o, "f_hydrostatic_heave") == pytest.approx(f, rel=1e-9, abs=1e-6)
+        trim = eq.trim_rad + pitch
+        midpoint_error = RHO * G * 2 * B * (trim + trim**3) * L**3 / 12 / stations.size**2
+        assert model.output(o, "f_hydrostatic_pitch") == pytest.approx(m + midpoint_error, rel=1e-8, abs=1e-3)
+    assert f == 0.0                                      # the last case: the hulls clear of the water
+
+
+def test_small_waves_reproduce_the_linear_run(ses35):
+    """At small amplitude the nonlinear restoring (with the excitation less its Froude–Krylov part) is the
+    linear model again: heave, pitch and cushion pressure within 0.5 % RMS."""
+    from ses_sim.run import RunOptions, simulate
+    from ses_sim.waves import regular
+
+    options = RunOptions(duration_s=40.0, ramp_s=10.0, progress=False, keep_traces=True)
+    sea = regular(0.1, 6.0)
+    traces = {mode: simulate(with_value(ses35, "hull.restoring", mode, "test"), sea, options).traces
+              for mode in ("linear", "nonlinear")}
+    settled = traces["linear"].time.values > 20.0
+    for channel in ("heave", "pitch", "p_cushion"):
+        lin, nl = (traces[m][channel].values[settled] for m in ("linear", "nonlinear"))
+        rms = np.sqrt(np.mean((lin - lin.mean()) ** 2))
+        assert np.sqrt(np.mean((nl - lin) ** 2)) <= 5e-3 * rms, channel
+    # the departure from the linearisation is second order: tiny against the buoyancy change
+    departure = np.abs(traces["nonlinear"]["f_hydrostatic_nonlinear"].values).max()
+    swing = np.ptp(traces["nonlinear"]["f_hydrostatic_heave"].values[settled])
+    assert departure < 1e-3 * swing
+
+
+def test_a_free_decay_out_of_the_water_conserves_energy(ses35):
+    """Calm water, no memory, no air (the rigid body and the hull only): dropped from 1 m above its rest, so
+    the keels leave the water, the craft's kinetic, gravity and buoyancy energy stays constant."""
+    from scipy.integrate import solve_ivp
+
+    from ses_sim.assembly import Layout
+    from ses_sim.model import CraftModel, evaluate_at
+    from ses_sim.subsystems.hydrostatics import Hydrostatics
+    from ses_sim.subsystems.rigid_body import RigidBody
+
+    vessel = with_value(with_value(with_value(ses35, "hull.restoring", "nonlinear", "test"), "mass.mass_kg", 40e3,
+                                   "test"), "mass.zg_m", 0.5, "test")
+    layout = Layout([RigidBody(vessel), Hydrostatics(vessel)])
+    model = CraftModel(vessel, layout, layout.default_parameters())
+    table, m = section_table(vessel), vessel.mass.mass_kg
+    inertia = m * (vessel.mass.kyy_m**2 + vessel.mass.zg_m**2)
+    g = vessel.environment.g_m_s2
+
+    def energy(y):
+        z3, z5, v3, v5 = y
+        hull = geo.restoring(table, z3, z5, 0.0, RHO, G)[2]
+        return 0.5 * m * v3**2 + 0.5 * inertia * v5**2 + m * g * z3 - 0.5 * m * g * vessel.mass.zg_m * z5**2 + hull
+
+    sol = solve_ivp(lambda t, y: evaluate_at(model, y)[0], (0.0, 20.0), [1.0, 0.02, 0.0, 0.0], method="DOP853",
+                    rtol=1e-11, atol=1e-12, max_step=0.01)
+    e = np.array([energy(y) for y in sol.y.T])
+    heave = sol.y[0]
+    assert heave.max() > T and heave.min() < 0.0        # out of the water and back in, more than once
+    assert np.sum(np.diff(np.sign(heave - T)) != 0) >= 4
+    exchanged = m * g * (heave.max() - heave.min())
+    assert np.max(np.abs(e - e[0])) < 1e-7 * exchanged
