@@ -64,6 +64,9 @@ def _parser() -> argparse.ArgumentParser:
     craft.add_argument("--speed-kn", type=float, default=None, help="forward speed [kn] (default: the vessel's)")
     craft.add_argument("--ride-control", choices=["on", "off"], default=None,
                        help="ride-control vent valves on, or off (held shut); default: as the vessel file says")
+    craft.add_argument("--restoring", choices=["linear", "nonlinear"], default=None,
+                       help="hull buoyancy linearised about the equilibrium, or over the instantaneous wetted hull "
+                            "under the wave (hull.restoring); default: as the vessel file says")
 
     r = sub.add_parser("run", parents=[common, craft], help="simulate a vessel in a head sea and write an MCAP log",
                        formatter_class=_Formatter,
@@ -249,7 +252,7 @@ def check_ranges(args, ranges) -> None:
 
 
 def _overridden(vessel, args):
-    """The vessel with the command line's ``--speed-kn`` and ``--ride-control``."""
+    """The vessel with the command line's ``--speed-kn``, ``--ride-control`` and ``--restoring``."""
     from .config import with_value
     from .errors import ConfigError
 
@@ -260,6 +263,8 @@ def _overridden(vessel, args):
             raise ConfigError(f"--ride-control on: {vessel.name} has no vent valves: add [[ride_control.valves]] "
                               "to the vessel file")
         vessel = with_value(vessel, "ride_control.enabled", args.ride_control == "on", "--ride-control")
+    if args.restoring is not None:
+        vessel = with_value(vessel, "hull.restoring", args.restoring, "--restoring")
     return vessel
 
 

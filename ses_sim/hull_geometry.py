@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -48,7 +49,10 @@ def read_hull_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         else:
             import meshio
 
-            m = meshio.read(str(path))
+            with warnings.catch_warnings():
+                # meshio's STL reader first tries the file as binary, which overflows on an ASCII file
+                warnings.simplefilter("ignore", RuntimeWarning)
+                m = meshio.read(str(path))
             blocks = [c.data for c in m.cells if c.type in ("triangle", "quad")]
             if not blocks:
                 raise ValueError("it holds no triangles or quads")

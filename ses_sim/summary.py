@@ -96,6 +96,7 @@ def equilibrium_table(eq: Equilibrium) -> str:
     rows = [
         ("sinkage (down +)", -eq.heave_m, "m"),
         ("trim (bow down +)", np.degrees(eq.trim_rad), "deg"),
+        ("side hulls", f"{eq.model.vessel.hull.kind}, {eq.model.vessel.hull.restoring}", "restoring"),
         ("side-hull draft at CG", eq.draft_m, "m"),
         ("cushion pressure", eq.p_cushion_pa, f"Pa  ({eq.p_cushion_pa / MMWC_PA:.0f} mmWc)"),
         ("bag pressure", eq.p_bag_pa, f"Pa  ({eq.p_bag_pa / MMWC_PA:.0f} mmWc)"),
@@ -113,6 +114,20 @@ def equilibrium_table(eq: Equilibrium) -> str:
         v = f"{value:.4g}" if isinstance(value, float) else value
         lines.append(f"  {label:26s} {v:>16s} {unit}")
     return "\n".join(lines)
+
+
+#: the nonlinear hull force may depart from its linearisation by this share of the buoyancy at rest
+#: before the summary says the motion left the linear hull model's range
+LINEAR_RANGE_SHARE = 0.1
+
+
+def linear_range_line(departure_n: float, buoyancy_n: float) -> str:
+    """The summary's line on how far the nonlinear hull restoring went beyond its linearisation."""
+    share = departure_n / buoyancy_n if buoyancy_n > 0.0 else float("inf")
+    verdict = (f"beyond {LINEAR_RANGE_SHARE:.0%}: the motion left the range where the linear hull model holds"
+               if share > LINEAR_RANGE_SHARE else f"within {LINEAR_RANGE_SHARE:.0%}: the linear hull model would hold")
+    return (f"  {'hull force beyond linear':26s} up to {departure_n / 1e3:.3g} kN, {share:.1%} of the hulls' "
+            f"buoyancy at rest ({verdict})")
 
 
 def summary_table(result) -> str:
@@ -139,6 +154,9 @@ def summary_table(result) -> str:
     if "keel_immersion_fwd" in stats and result.equilibrium.model.vessel.hydro.enabled:
         lines.append(f"  {'keel out of the water':26s} at the bow seal {stat('keel_immersion_fwd', 'share_nonpositive'):.1%}, "
                      f"at the stern seal {stat('keel_immersion_aft', 'share_nonpositive'):.1%} of the time")
+    if "f_hydrostatic_nonlinear" in stats:
+        lines.append(linear_range_line(stat("f_hydrostatic_nonlinear", "max_abs"),
+                                       result.equilibrium.output("f_hydrostatic_heave")))
     lines.append(f"  {'wet-deck clearance':26s} least {stat('wet_deck_clearance', 'min'):.3g} m")
     par = result.sea.parameters
     if "spectrum" in par and "hs_m" in par:

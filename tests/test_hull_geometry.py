@@ -247,3 +247,63 @@ def test_a_free_decay_out_of_the_water_conserves_energy(ses35):
     assert np.sum(np.diff(np.sign(heave - T)) != 0) >= 4
     exchanged = m * g * (heave.max() - heave.min())
     assert np.max(np.abs(e - e[0])) < 1e-7 * exchanged
+
+
+# --- a hull from a mesh file, through the command line --------------------------------
+def _write_box_stl(path, beam=B, flip=False, drop_face=False):
+    meshio = pytest.importorskip("meshio")
+    vertices, faces = closed_box_mesh()
+    vertices = vertices.copy()
+    vertices[:, 1] *= beam / B
+    tri = geo.triangles_of(vertices, faces)
+    if flip:
+        tri = tri[:, ::-1]
+    if drop_face:
+        tri = tri[1:]
+    meshio.write_points_cells(str(path), vertices, [("triangle", tri)], file_format="stl")
+    return path
+
+
+def _mesh_vessel(tmp_path, stl_name, beam=B):
+    import tomli_w
+    from conftest import ses35_dict
+    from importlib import resources
+
+    d = ses35_dict()
+    d["hull"] = {"kind": "mesh", "mesh_file": stl_name, "spacing_m": 8.0 + beam}
+    d["hydro"]["file"] = str(resources.files("ses_sim.vessels") / "ses35.hydro.nc")
+    path = tmp_path / "meshed.toml"
+    path.write_text(tomli_w.dumps(d))
+    return path
+
+
+def test_a_box_hull_from_an_stl_file_runs_like_the_box(tmp_path, ses35):
+    """The ses35 box as a closed STL mesh: same equilibrium, and the shipped box hydro file passes its check."""
+    from conftest import ses_sim_cli
+
+    from ses_sim.config import load_vessel
+    from ses_sim.equilibrium import equilibrium_of
+
+    _write_box_stl(tmp_path / "hull.stl")
+    vessel = load_vessel(_mesh_vessel(tmp_path, "hull.stl"))
+    meshed, box = equilibrium_of(vessel), equilibrium_of(ses35)
+    assert meshed.heave_m == pytest.approx(box.heave_m, abs=1e-9)
+    assert meshed.p_cushion_pa == pytest.approx(box.p_cushion_pa, rel=1e-9)
+    r = ses_sim_cli("run", str(tmp_path / "meshed.toml"), "--duration", "2", "--out", str(tmp_path / "m.mcap"))
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize("fault, expected", [
+    (dict(flip=True), "normals point into the hull"),
+    (dict(drop_face=True), "the mesh is not closed"),
+    (dict(beam=0.7), "displaced volume"),
+])
+def test_a_bad_hull_mesh_or_a_mismatched_hydro_file_is_one_line_and_exit_2(tmp_path, fault, expected):
+    from conftest import ses_sim_cli
+
+    beam = fault.get("beam", B)
+    _write_box_stl(tmp_path / "hull.stl", **fault)
+    r = ses_sim_cli("run", str(_mesh_vessel(tmp_path, "hull.stl", beam)), "--duration", "2",
+                    "--out", str(tmp_path / "m.mcap"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert expected in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
