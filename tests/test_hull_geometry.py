@@ -78,9 +78,13 @@ def test_an_emerging_keel_converges_at_second_order_in_the_stations():
     heave, trim = 0.0, 0.05                             # the keel emerges aft of x = -14 m
     exact = box_restoring(heave, trim)
     errors = []
+    mesh = closed_box_mesh()
     for n in (10, 20, 40, 80):
         f, m, _ = geo.restoring(geo.box_table(L, B, T, X_AFT, TOP, n), heave, trim, 0.0, RHO, G)
         errors.append(max(abs(f / exact[0] - 1), abs(m / exact[1] - 1)))
+        # the box as a mesh, cut into the same slices, is the same table
+        assert geo.restoring(geo.mesh_table(*mesh, n_stations=n), heave, trim)[:2] == pytest.approx(
+            geo.restoring(geo.box_table(L, B, T, X_AFT, TOP, n), heave, trim)[:2], rel=1e-11)
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert errors[-1] < 1e-3 and np.all(orders > 1.6), (errors, orders)
 
