@@ -311,3 +311,17 @@ def test_a_bad_hull_mesh_or_a_mismatched_hydro_file_is_one_line_and_exit_2(tmp_p
                     "--out", str(tmp_path / "m.mcap"))
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert expected in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_the_linear_model_of_the_nonlinear_restoring_is_the_linear_model(ses35):
+    """The frequency-domain model linearises the nonlinear kernel with the same reduced excitation: its RAOs
+    are those of the linear restoring within 0.5 % of each peak (the table's C55 against the BEM mesh's)."""
+    from ses_sim.analysis.complex_values import merge_complex
+    from ses_sim.analysis.linear import linear_rao
+
+    omega = np.linspace(0.3, 1.0, 12)
+    linear = merge_complex(linear_rao(ses35, omega))
+    nonlinear = merge_complex(linear_rao(with_value(ses35, "hull.restoring", "nonlinear", "test"), omega))
+    for channel in ("heave", "pitch", "p_cushion"):
+        peak = float(np.abs(linear[channel]).max())
+        assert float(np.abs(nonlinear[channel] - linear[channel]).max()) <= 5e-3 * peak, channel
