@@ -1,12 +1,13 @@
-"""Capytaine runner for side hulls (box or Wigley) in heave and pitch.
+"""Capytaine runner for side hulls in heave and pitch.
 
-The default, :func:`solve_demihull`, solves one demi-hull alone and multiplies
+The default, :func:`solve_demihull` (a box or Wigley hull) or :func:`solve_hull_mesh`
+(any wetted hull mesh, :mod:`ses_sim.hydro.mesh`), solves one demi-hull alone and multiplies
 its coefficients by the number of hulls: at speed the hulls do not interact
 (docs/model.md, BEM data), and the joined zero-speed twin-hull solve has gap resonances
 that spoil the kernels (§10). :func:`solve_twin_hulls` solves both hulls
 jointly, each with its own lid, for low speed and zero-speed structures.
 
-Both refuse (or, on request, drop) frequencies the mesh does not resolve
+All of them refuse (or, on request, drop) frequencies the mesh does not resolve
 (longest panel edge <= λ/8, :func:`ses_sim.hydro.mesh.resolution_report`), and can
 reuse an earlier identical run from the cache of :mod:`ses_sim.hydro.cache`.
 """
@@ -164,13 +165,72 @@ def _solve_meshes(mesh: AbstractMesh, lid_mesh: AbstractMesh | None, omega: np.n
     return ds
 
 
+def solve_hull_mesh(mesh: AbstractMesh, lid_mesh: AbstractMesh | None, omega_rad_s: np.ndarray, *,
+                    draft_m: float, trim_rad: float, hull_kind: str, n_hulls: int = 2,
+                    length_m: float = np.nan, beam_m: float = np.nan, rho: float = 1025.0,
+                    g: float = 9.81, progress: bool = True,
+                    raw_path: str | os.PathLike | None = None,
+                    unresolved: Literal["raise", "drop"] = "raise", cache: CacheSpec = False,
+                    source: str | None = None) -> xr.Dataset:
+    """BEM coefficients of one given wetted side-hull mesh, times ``n_hulls``, in our data model.
+
+    Parameters
+    ----------
+    mesh : AbstractMesh
+        Wetted hull surface in the body frame, open at z = 0, normals into the
+        fluid (e.g. :func:`ses_sim.hydro.mesh.immersed_hull`).
+    lid_mesh : AbstractMesh or None
+        Irregular-frequency lid with the hull's symmetry nesting
+        (e.g. :func:`ses_sim.hydro.mesh.waterline_lid`), or None.
+    omega_rad_s : array
+        Finite wave frequencies [rad/s]. All must be resolved by the hull and
+        the lid (longest panel edge <= lambda/8), unless ``unresolved="drop"``.
+    draft_m : float
+        Keel depth below the calm waterline at x = 0 [m] that the mesh was made
+        at (stored for the check of the file against the equilibrium).
+    trim_rad : float
+        Trim of the mesh [rad], positive bow down.
+    hull_kind : str
+        The hull's kind (``hull.kind`` of the vessel: box, wigley, sections, mesh).
+    n_hulls : int, optional
+        Coefficients are multiplied by this (hull interaction neglected).
+    length_m, beam_m : float, optional
+        Length and largest beam of one hull [m]; the quality report estimates the
+        box irregular frequency from them and the draft.
+    rho, g : float, optional
+        Water density [kg/m^3] and gravity [m/s^2].
+    progress, raw_path, unresolved, cache
+        As for :func:`solve_demihull`.
+    source : str, optional
+        Provenance note; the panel counts and the lid are appended.
+
+    Returns
+    -------
+    xarray.Dataset
+        Our data model (see ``ses_sim.hydro.dataset``), buoyancy-only hydrostatics
+        integrated exactly on the mesh. Attrs: ``draft_m``, ``trim_rad``,
+        ``n_hulls``, ``hull_kind``, ``hull_model``, ``length_m``, ``beam_m``,
+        ``panel_size_m`` (longest edge of hull and lid), ``omega_resolved_max``
+        [rad/s] and ``resolution_summary``.
+    """
+    omega = _check_omega(omega_rad_s)
+    return _solve_meshes(
+        mesh, lid_mesh, omega, rho=rho, g=g, multiplier=n_hulls, n_hulls=n_hulls,
+        draft_m=float(draft_m), trim_rad=float(trim_rad), unresolved=unresolved, progress=progress,
+        cache=cache, raw_path=raw_path,
+        source=source or f"ses_sim.hydro.bem.solve_hull_mesh: {hull_kind} hull {mesh.name}",
+        attrs=dict(length_m=float(length_m), beam_m=float(beam_m), hull_kind=str(hull_kind),
+                   hull_model=f"one demi-hull solved alone, times {n_hulls} "
+                              "(hull interaction neglected)"))
+
+
 def solve_demihull(length_m: float, beam_m: float, draft_m: float, trim_rad: float,
                    omega_rad_s: np.ndarray, panel_size_m: float, rho: float = 1025.0,
                    g: float = 9.81, n_hulls: int = 2, lid: bool = True,
                    progress: bool = True, raw_path: str | os.PathLike | None = None, *,
                    shape: HullShape = "box", unresolved: Literal["raise", "drop"] = "raise",
                    cache: CacheSpec = False) -> xr.Dataset:
-    """BEM coefficients of one side hull, times ``n_hulls``, in our data model.
+    """BEM coefficients of one side hull centred on x = 0, times ``n_hulls``, in our data model.
 
     Parameters
     ----------
@@ -205,24 +265,20 @@ def solve_demihull(length_m: float, beam_m: float, draft_m: float, trim_rad: flo
     Returns
     -------
     xarray.Dataset
-        Our data model (see ``ses_sim.hydro.dataset``), with buoyancy-only hydrostatics
-        integrated exactly on the mesh. Attrs add ``hull_shape``,
-        ``hull_model``, ``length_m``, ``beam_m``, ``panel_size_m`` (longest
-        edge actually built), ``omega_resolved_max`` [rad/s] and
-        ``resolution_summary``.
+        As :func:`solve_hull_mesh` gives it, with ``hull_shape`` (= ``hull_kind``)
+        in the attrs too.
     """
-    omega = _check_omega(omega_rad_s)
+    _check_omega(omega_rad_s)
     mesh = demihull_mesh(length_m, beam_m, draft_m, panel_size_m, trim_rad, shape=shape)
     lid_mesh = demihull_lid(length_m, beam_m, draft_m, panel_size_m, trim_rad,
                             shape=shape) if lid else None
-    return _solve_meshes(
-        mesh, lid_mesh, omega, rho=rho, g=g, multiplier=n_hulls, n_hulls=n_hulls,
-        draft_m=draft_m, trim_rad=trim_rad, unresolved=unresolved, progress=progress,
-        cache=cache, raw_path=raw_path,
-        source=f"ses_sim.hydro.bem.solve_demihull: {shape} {length_m} x {beam_m} x {draft_m} m",
-        attrs=dict(length_m=float(length_m), beam_m=float(beam_m), hull_shape=shape,
-                   hull_model=f"one demi-hull solved alone, times {n_hulls} "
-                              "(hull interaction neglected)"))
+    ds = solve_hull_mesh(
+        mesh, lid_mesh, omega_rad_s, draft_m=draft_m, trim_rad=trim_rad, hull_kind=shape,
+        n_hulls=n_hulls, length_m=length_m, beam_m=beam_m, rho=rho, g=g, progress=progress,
+        raw_path=raw_path, unresolved=unresolved, cache=cache,
+        source=f"ses_sim.hydro.bem.solve_demihull: {shape} {length_m} x {beam_m} x {draft_m} m")
+    ds.attrs["hull_shape"] = shape
+    return ds
 
 
 def solve_twin_hulls(length_m: float, beam_m: float, draft_m: float, trim_rad: float,

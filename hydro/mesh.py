@@ -1,4 +1,11 @@
-"""Panel meshes of a side hull (demi-hull, box or Wigley) and of its interior lid.
+"""Panel meshes of a side hull (demi-hull) and of its interior lid.
+
+A box or Wigley hull has its own mesher (:func:`demihull_mesh`, :func:`demihull_lid`,
+:func:`offset_demihull` off the CG). Any other hull is a surface in hull axes, lofted
+from an offset table (:func:`sections_hull_mesh`) or read from a closed mesh file
+(:func:`port_starboard_half` finds its symmetry), then placed at the heave and trim and
+clipped at the water (:func:`immersed_hull`), with a lid under its waterline
+(:func:`waterline_lid`).
 
 Frame (docs/model.md, Conventions): x forward, y to port, z up, origin on the calm waterline
 at the longitudinal position of the craft's centre of gravity. Trim is a
@@ -222,17 +229,27 @@ def _wigley_grid(length_m: float, beam_m: float, depth_m: float, freeboard_m: fl
             nz = max(nz + 1, int(np.ceil(nz * edge_z / panel_size_m)))
 
 
+def _grid_faces(shape: tuple[int, int]) -> np.ndarray:
+    """Quads (i,j) -> (i+1,j) -> (i+1,j+1) -> (i,j+1) of a structured vertex grid of ``shape``."""
+    idx = np.arange(shape[0] * shape[1]).reshape(shape)
+    return np.column_stack([idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(),
+                            idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()])
+
+
+def _starboard_sheet(X: np.ndarray, Y: np.ndarray, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and quads of the starboard side ``y = -Y(x, z)`` on an (x, z) grid (index i along x, j along z).
+
+    The order (i,j) -> (i+1,j) -> (i+1,j+1) -> (i,j+1) gives e_x x e_z = -e_y: the
+    normal points out of the starboard side, into the fluid.
+    """
+    return np.column_stack([X.ravel(), -Y.ravel(), Z.ravel()]), _grid_faces(X.shape)
+
+
 def _wigley_sheet(xs: np.ndarray, zs: np.ndarray, length_m: float, beam_m: float,
                   depth_m: float) -> cpt.Mesh:
     """Starboard side (y <= 0) of a Wigley hull on stations ``xs`` and levels ``zs``."""
     X, Z = np.meshgrid(xs, zs, indexing="ij")
-    Y = -wigley_half_breadth(X, Z, length_m, beam_m, depth_m)
-    vertices = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
-    idx = np.arange(X.size).reshape(X.shape)
-    # (i,j) -> (i+1,j) -> (i+1,j+1) -> (i,j+1): e_x x e_z = -e_y, so the
-    # normal points out of the starboard side, into the fluid.
-    faces = np.column_stack([idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(),
-                             idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()])
+    vertices, faces = _starboard_sheet(X, wigley_half_breadth(X, Z, length_m, beam_m, depth_m), Z)
     # A quad on a doubly curved hull is slightly warped (see the test on the
     # warp); Capytaine's quality check would warn about every such panel.
     return cpt.Mesh(vertices, faces, auto_check=False)
@@ -392,6 +409,373 @@ def twin_hull_mesh(mesh: AbstractMesh, spacing_m: float) -> AbstractMesh:
     else:
         starboard = merged.translated(shift)
     return cpt.ReflectionSymmetricMesh(starboard, plane="xOz", name=f"twin_{mesh.name}")
+
+
+# --- any hull: offset tables, closed surfaces, placed at a heave and trim ------------
+def _offset_grid(x_m: np.ndarray, z_m: np.ndarray, half_breadth_m: np.ndarray,
+                 panel_size_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stations, levels and half-breadths (n_x, n_z) of an offset table refined to a panel size.
+
+    Each interval between two stations (two waterlines) is cut into equal parts so
+    that every panel edge, the slope across the hull included, is at most
+    ``panel_size_m``: on the bilinear surface an edge along x at fixed z changes y
+    by at most the largest change between the two stations at a waterline, and
+    likewise along z, so one count per interval is exact.
+    """
+    dy_x = np.abs(np.diff(half_breadth_m, axis=0)).max(axis=1)        # per station interval
+    dy_z = np.abs(np.diff(half_breadth_m, axis=1)).max(axis=0)        # per waterline interval
+
+    def refined(values: np.ndarray, dy: np.ndarray) -> np.ndarray:
+        parts = [np.linspace(a, b, _n_panels(np.hypot(b - a, d), panel_size_m, even=False) + 1)[:-1]
+                 for a, b, d in zip(values[:-1], values[1:], dy)]
+        return np.concatenate(parts + [values[-1:]])
+
+    xs, zs = refined(x_m, dy_x), refined(z_m, dy_z)
+    at_x = np.stack([np.interp(xs, x_m, half_breadth_m[:, k]) for k in range(z_m.size)], axis=1)
+    return xs, zs, np.stack([np.interp(zs, z_m, row) for row in at_x])
+
+
+def _check_offsets(x_m, z_m, half_breadth_m, panel_size_m: float):
+    xs, zs, y = (np.asarray(a, dtype=float) for a in (x_m, z_m, half_breadth_m))
+    for name, v in (("x_m", xs), ("z_m", zs)):
+        if v.ndim != 1 or v.size < 2 or not np.all(np.isfinite(v)) or np.any(np.diff(v) <= 0):
+            raise ValueError(f"{name} must hold at least two finite, strictly increasing values")
+    if y.shape != (xs.size, zs.size) or not np.all(np.isfinite(y)) or np.any(y < 0) or not np.any(y > 0):
+        raise ValueError(f"half_breadth_m must be ({xs.size}, {zs.size}) finite values >= 0, not all zero")
+    if not np.isfinite(panel_size_m) or panel_size_m <= 0.0:
+        raise ValueError(f"panel_size_m must be a positive finite number, got {panel_size_m!r}")
+    return xs, zs, y
+
+
+def sections_hull_mesh(x_m, z_m, half_breadth_m, panel_size_m: float,
+                       level_m: float | None = None) -> AbstractMesh:
+    """Panel surface of one side hull lofted from an offset table, in hull axes.
+
+    The half-breadth is linear between stations and between waterlines (the
+    bilinear surface that :func:`ses_sim.hydro.geometry.sections_table` integrates);
+    the panels' vertices lie on it, refined until no edge is longer than
+    ``panel_size_m``.
+
+    Parameters
+    ----------
+    x_m : (n_x,) array
+        Stations [m], x forward, increasing; the hull ends at the first and last.
+    z_m : (n_z,) array
+        Waterlines [m], z up, increasing.
+    half_breadth_m : (n_x, n_z) array
+        Half-breadth [m] from the hull's own centreplane at each station and waterline.
+    panel_size_m : float
+        Largest allowed panel edge [m].
+    level_m : float, optional
+        A height [m] to put a row of vertices at, between the lowest and highest
+        waterline: the waterline ``-heave`` of an untrimmed hull, so that the
+        clip at the water cuts no panel (Capytaine 3.0 splits a cut quad into
+        two triangles, whose diagonal becomes the mesh's longest edge).
+
+    Returns
+    -------
+    capytaine.meshes.abstract_meshes.ReflectionSymmetricMesh
+        About y = 0 (the starboard half stored): the side sheets ``y = ±b(x, z)``,
+        a flat bottom at the lowest waterline where its half-breadth is > 0, and
+        flat end faces at the first and last station where their sections have area,
+        all with outward normals. It is open at the top waterline ``z_m[-1]``
+        (no deck): immerse it (:func:`immersed_hull`) with its top above the water.
+        Where the breadth is zero the two sheets meet in the centreplane; panels
+        that lie in it (a keel or stem of zero breadth over an area) are left out.
+    """
+    x_m, z_m, half_breadth_m = _check_offsets(x_m, z_m, half_breadth_m, panel_size_m)
+    if level_m is not None and z_m[0] < level_m < z_m[-1] and not np.any(np.isclose(z_m, level_m, rtol=0, atol=1e-9)):
+        k = int(np.searchsorted(z_m, level_m))
+        at_level = [np.interp(level_m, z_m, row) for row in half_breadth_m]
+        z_m, half_breadth_m = np.insert(z_m, k, level_m), np.insert(half_breadth_m, k, at_level, axis=1)
+    xs, zs, Y = _offset_grid(x_m, z_m, half_breadth_m, panel_size_m)
+    X, Z = np.meshgrid(xs, zs, indexing="ij")
+    parts = [_starboard_sheet(X, Y, Z)]
+    # One count across the hull for the bottom and both ends, so that their corners meet.
+    ny = _n_panels(float(Y.max()), panel_size_m, even=False)
+    frac = np.linspace(1.0, 0.0, ny + 1)[None, :]                 # from y = -b (j = 0) to y = 0
+    if np.any(Y[:, 0] > 0.0):
+        # bottom at z_m[0], normal -z: i along x, j from -b to 0 towards +y (as _grid_down)
+        Xb = np.repeat(xs[:, None], ny + 1, axis=1)
+        vertices = np.column_stack([Xb.ravel(), (-Y[:, :1] * frac).ravel(), np.full(Xb.size, zs[0])])
+        parts.append((vertices, _grid_faces(Xb.shape)[:, ::-1]))
+    for end, outward in ((0, -1.0), (-1, 1.0)):
+        if np.trapezoid(Y[end], zs) > 0.0:
+            # end face at x = xs[end]: j along z, m from -b to 0; (j,m) -> (j+1,m) -> ... has
+            # normal e_z x e_y = -e_x (aft); reversed for the forward end
+            Ze = np.repeat(zs[:, None], ny + 1, axis=1)
+            vertices = np.column_stack([np.full(Ze.size, xs[end]), (-Y[end][:, None] * frac).ravel(), Ze.ravel()])
+            faces = _grid_faces(Ze.shape)
+            parts.append((vertices, faces if outward < 0 else faces[:, ::-1]))
+    offsets = np.cumsum([0] + [v.shape[0] for v, _ in parts[:-1]])
+    vertices = np.concatenate([v for v, _ in parts])
+    faces = np.concatenate([f + o for (_, f), o in zip(parts, offsets)])
+    # drop the panels in the centreplane (their mirror images would coincide) and the
+    # collapsed ones; Capytaine's cleaning merges the shared vertices and makes the
+    # cells with one collapsed edge triangles
+    corners = vertices[faces]
+    in_plane = np.all(corners[:, :, 1] == 0.0, axis=1)
+    area = np.linalg.norm(np.cross(corners[:, 2] - corners[:, 0], corners[:, 3] - corners[:, 1]), axis=1)
+    keep = ~in_plane & (area > 1e-12 * panel_size_m**2)
+    half = cpt.Mesh(vertices, faces[keep], auto_check=False, name="sections_half")
+    return cpt.ReflectionSymmetricMesh(half, plane="xOz", name="sections_hull")
+
+
+def _surface_moments(mesh: AbstractMesh) -> np.ndarray:
+    """Area, first and second moments of the area, and vector area of a surface (panel-centre rule)."""
+    merged = mesh.merged()
+    a = np.asarray(merged.faces_areas)[:, None]
+    c = np.asarray(merged.faces_centers)
+    n = np.asarray(merged.faces_normals)
+    return np.concatenate([[a.sum()], (a * c).sum(axis=0), (a * c * c).sum(axis=0), (a * n).sum(axis=0)])
+
+
+def port_starboard_half(mesh: AbstractMesh, rel_tol: float = 1e-6) -> AbstractMesh:
+    """A hull surface as a ``ReflectionSymmetricMesh`` about y = 0, if it is symmetric.
+
+    Parameters
+    ----------
+    mesh : AbstractMesh
+        Hull surface, y from the hull's own centreplane.
+    rel_tol : float, optional
+        Tolerance of the symmetry, as a fraction of the mesh's largest dimension
+        (of its area, for the moments).
+
+    Returns
+    -------
+    AbstractMesh
+        If every vertex has its mirror image about y = 0 within the tolerance and
+        the parts at y <= 0 and at y >= 0 (cut at y = 0) have the same area, the
+        same first and second moments of area and the same vector area once
+        mirrored: the part at y <= 0 wrapped in a ``ReflectionSymmetricMesh``,
+        which Capytaine solves at about half the cost. (The moments, not the
+        faces, are compared: a quad mesh split into triangles has its diagonals
+        mirrored the other way.) Otherwise the merged mesh unchanged (an
+        asymmetric demi-hull).
+    """
+    from scipy.spatial import cKDTree
+
+    if isinstance(mesh, cpt.ReflectionSymmetricMesh) and mesh.plane == "xOz":
+        return mesh
+    merged = mesh.merged()
+    vertices = np.asarray(merged.vertices)
+    size = max(float(np.ptp(vertices, axis=0).max()), 1e-12)
+    distance, _ = cKDTree(vertices).query(vertices * np.array([1.0, -1.0, 1.0]))
+    if distance.max() > rel_tol * size:
+        return merged
+    starboard = merged.clipped(origin=(0.0, 0.0, 0.0), normal=(0.0, 1.0, 0.0))
+    port = merged.clipped(origin=(0.0, 0.0, 0.0), normal=(0.0, -1.0, 0.0)).mirrored("xOz")
+    m_s, m_p = _surface_moments(starboard), _surface_moments(port)
+    scale = m_s[0] * np.array([1.0] + [size] * 3 + [size**2] * 3 + [1.0] * 3)
+    if not np.all(np.abs(m_s - m_p) <= rel_tol * scale):
+        return merged
+    return cpt.ReflectionSymmetricMesh(starboard, plane="xOz", name=merged.name)
+
+
+def _placed(hull: AbstractMesh, heave_m: float, trim_rad: float) -> AbstractMesh:
+    """The hull rotated by the trim about the origin (bow down positive), then raised by the heave.
+
+    Keeps the port-starboard symmetry (rotating its half) and, untrimmed, every symmetry.
+    """
+    if trim_rad == 0.0:
+        return hull.translated_z(heave_m)
+    if isinstance(hull, cpt.ReflectionSymmetricMesh) and hull.plane == "xOz":
+        half = hull.half.merged().rotated_y(trim_rad).translated_z(heave_m)
+        return cpt.ReflectionSymmetricMesh(half, plane="xOz", name=hull.name)
+    return hull.merged().rotated_y(trim_rad).translated_z(heave_m)
+
+
+def _closure_volumes(mesh: AbstractMesh) -> tuple[float, float]:
+    """Volume [m^3] enclosed by a surface and the plane z = 0, as ∮ z n_z dS and as ∮ x n_x dS.
+
+    For a surface closed by the waterplane (and, for a symmetric half, the plane
+    y = 0) the two are equal: neither closing plane adds to either integral.
+    """
+    from .hydrostatics import _triangles
+
+    tris = _triangles(mesh)
+    n_area = 0.5 * np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    centre = tris.mean(axis=1)
+    return float(np.sum(centre[:, 2] * n_area[:, 2])), float(np.sum(centre[:, 0] * n_area[:, 0]))
+
+
+def immersed_hull(hull: AbstractMesh, heave_m: float, trim_rad: float) -> AbstractMesh:
+    """The wetted part of a hull surface at a heave and trim.
+
+    Parameters
+    ----------
+    hull : AbstractMesh
+        Hull surface in hull axes (x forward, z up from the design waterline),
+        outward normals, closed below its top (a closed mesh, or a lofted one open
+        only at a top that stays out of the water).
+    heave_m : float
+        Heave [m], up positive, from the design waterline.
+    trim_rad : float
+        Trim [rad], bow down positive: a rotation about +y through the origin,
+        made before the heave (``rotated_y``). A hull point at (x, z) then lies
+        at ``z cos θ - x sin θ + heave``: the small-angle ``z + heave - x θ`` of the
+        section table to first order in the trim.
+
+    Returns
+    -------
+    AbstractMesh
+        The part below z = 0 (``immersed_part()``), open at the waterline,
+        normals into the fluid; a ``ReflectionSymmetricMesh`` about y = 0 if the
+        hull was one (the fore-aft symmetry too when untrimmed).
+
+    Raises
+    ------
+    ValueError
+        If no part of the hull is in the water, or the wetted surface is not
+        closed by the waterplane (a hole, or a lofted hull's open top, under
+        the water).
+    """
+    for name, value in (("heave_m", heave_m), ("trim_rad", trim_rad)):
+        if not np.isfinite(value):
+            raise ValueError(f"{name} must be finite, got {value!r}")
+    wet = _placed(hull, heave_m, trim_rad).immersed_part()
+    if wet.nb_faces == 0:
+        raise ValueError(f"the hull is clear of the water at heave {heave_m:.3f} m, trim {trim_rad:.4f} rad")
+    by_z, by_x = _closure_volumes(wet)
+    if not abs(by_z - by_x) <= 1e-6 * max(abs(by_z), abs(by_x)):
+        raise ValueError(
+            f"the wetted hull is not closed by the waterline (volume {by_z:.4g} m3 from z n_z, {by_x:.4g} m3 "
+            f"from x n_x) at heave {heave_m:.3f} m, trim {trim_rad:.4f} rad: the hull's top or an opening "
+            "is under the water; extend the hull above the waterline or close the mesh")
+    return wet
+
+
+def _station_span(segments: np.ndarray, xs: np.ndarray, side: int) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest and highest y [m] where each station x = xs crosses a waterline's (x, y) segments.
+
+    ``side`` -1 (1) for the half of a hull at y <= 0 (y >= 0), whose span then ends
+    at y = 0; 0 for a whole hull.
+    """
+    (x0, y0), (x1, y1) = segments[:, 0].T, segments[:, 1].T
+    dx = np.where(x1 != x0, x1 - x0, 1.0)
+    crosses = ((x0 - xs[:, None]) * (x1 - xs[:, None]) <= 0.0) & (x1 != x0)
+    y = y0 + (xs[:, None] - x0) / dx * (y1 - y0)
+    lo = np.where(crosses, y, np.inf).min(axis=1)
+    hi = np.where(crosses, y, -np.inf).max(axis=1)
+    if side < 0:
+        hi = np.zeros_like(lo)
+    elif side > 0:
+        lo = np.zeros_like(hi)
+    lo, hi = np.where(np.isfinite(lo), lo, hi), np.where(np.isfinite(hi), hi, lo)
+    lo, hi = np.where(np.isfinite(lo), lo, 0.0), np.where(np.isfinite(hi), hi, 0.0)
+    return np.minimum(lo, hi), np.maximum(lo, hi)
+
+
+def waterline_lid(wetted: AbstractMesh, panel_size_m: float,
+                  lid_depth_m: float | None = None) -> AbstractMesh:
+    """Irregular-frequency lid of a wetted hull surface, just below its waterline.
+
+    Not Capytaine's ``generate_lid``: it keeps only the squares of a grid over
+    1.1 times the waterplane's span whose corners all fall inside the hull, so
+    for a slender hull with panels near half its beam it returns no lid at all
+    (every square touches the border), and otherwise a lid with a stepped edge
+    well inside the waterline.
+
+    Parameters
+    ----------
+    wetted : AbstractMesh
+        Wetted hull surface (:func:`immersed_hull`), one waterline loop whose
+        stations each cross it once (the lid spans, at each station, from its
+        lowest to its highest crossing).
+    panel_size_m : float
+        Largest panel edge wanted in the lid [m]; the stations are refined until
+        the edges along the waterline are no longer, at most eight times over.
+    lid_depth_m : float, optional
+        Depth of the lid below the waterline [m]. Default: 1 % of the wetted
+        hull's depth.
+
+    Returns
+    -------
+    AbstractMesh
+        A horizontal mesh at z = -lid_depth_m, normals pointing down, its edge
+        on the hull's panels at every station (where the waterline is hollow
+        between two stations the lid's straight edge stands out of the hull by
+        that hollow), with the hull's nesting of reflection symmetries (built on
+        the stored half or quarter).
+    """
+    from .geometry import _cut_segments, triangles_of
+
+    if not np.isfinite(panel_size_m) or panel_size_m <= 0.0:
+        raise ValueError(f"panel_size_m must be a positive finite number, got {panel_size_m!r}")
+    planes, surface = [], wetted
+    while isinstance(surface, cpt.ReflectionSymmetricMesh) and surface.plane not in planes:
+        planes.append(surface.plane)
+        surface = surface.half
+    surface = surface.merged()
+    vertices = np.asarray(surface.vertices)
+    y_side = int(np.sign(vertices[:, 1].mean())) if "xOz" in planes else 0
+    z = _lid_height(-float(vertices[:, 2].min()), lid_depth_m)
+    v = vertices[triangles_of(vertices, np.asarray(surface.faces))][:, :, [2, 0, 1]]   # (z, x, y)
+    side = v[:, :, 0] >= z
+    cut = side.any(axis=1) & ~side.all(axis=1)
+    if not cut.any():
+        raise ValueError(f"the wetted hull has no waterline at z = {z:.4f} m to put a lid on")
+    segments = _cut_segments(v[cut], side[cut], z)                 # (n, 2, (x, y))
+    x_lo, x_hi = float(segments[..., 0].min()), float(segments[..., 0].max())
+    inset = 1e-6 * (x_hi - x_lo)                                 # off an end wall lying in a station's plane
+    nx = _n_panels(x_hi - x_lo, panel_size_m, even=False)
+    for _ in range(4):
+        xs = np.linspace(x_lo + inset, x_hi - inset, nx + 1)
+        lo, hi = _station_span(segments, xs, y_side)
+        edge = max(np.hypot(np.diff(xs), np.diff(lo)).max(), np.hypot(np.diff(xs), np.diff(hi)).max())
+        if edge <= panel_size_m * (1 + 1e-9):
+            break
+        nx = min(max(nx + 1, int(np.ceil(nx * edge / panel_size_m))), 8 * _n_panels(x_hi - x_lo, panel_size_m, False))
+    ny = _n_panels(float((hi - lo).max()), panel_size_m, even=False)
+    frac = np.linspace(0.0, 1.0, ny + 1)[None, :]
+    X = np.repeat(xs[:, None], ny + 1, axis=1)
+    lid = _grid_down(X, lo[:, None] + (hi - lo)[:, None] * frac, z)
+    for plane in reversed(planes):
+        lid = cpt.ReflectionSymmetricMesh(lid, plane=plane, name="waterline_lid")
+    return lid
+
+
+def offset_demihull(length_m: float, beam_m: float, draft_m: float, panel_size_m: float,
+                    trim_rad: float = 0.0, x_mid_m: float = 0.0, shape: HullShape = "box",
+                    lid: bool = True) -> tuple[AbstractMesh, AbstractMesh | None]:
+    """Wetted mesh and lid of a box or Wigley side hull whose midship lies at ``x_mid_m``.
+
+    Built at the hull's own midship with :func:`demihull_mesh` and
+    :func:`demihull_lid`, then moved along x.
+
+    Parameters
+    ----------
+    length_m, beam_m, panel_size_m, shape
+        As for :func:`demihull_mesh`.
+    draft_m : float
+        Keel depth [m] below the waterline at x = 0 (the craft's CG).
+    trim_rad : float, optional
+        Trim [rad], positive bow down.
+    x_mid_m : float, optional
+        x of the hull's midship [m] (``x_aft_m + length_m / 2``).
+    lid : bool, optional
+        Also build the lid (else None).
+
+    Returns
+    -------
+    (AbstractMesh, AbstractMesh or None)
+        Hull mesh and lid, symmetric about y = 0 (and about x = 0 only when
+        ``x_mid_m == 0`` and untrimmed). Untrimmed this is the exact hull. At a
+        trim θ it is built with the draft ``draft + x_mid tan θ`` at its midship
+        and rotated about its own midship on the waterline: its keel is then
+        exactly that of the hull rotated about the CG with ``draft`` at x = 0 (as
+        :func:`demihull_mesh` places a centred hull), but the hull lies
+        ``|x_mid| (1 - cos θ)`` nearer the CG along the keel, an O(x_mid θ²)
+        error (0.8 mm for x_mid = 5 m at 1 deg).
+    """
+    if not np.isfinite(x_mid_m):
+        raise ValueError(f"x_mid_m must be finite, got {x_mid_m!r}")
+    draft_mid = draft_m + x_mid_m * np.tan(trim_rad)
+    mesh = demihull_mesh(length_m, beam_m, draft_mid, panel_size_m, trim_rad, shape=shape)
+    lid_mesh = demihull_lid(length_m, beam_m, draft_mid, panel_size_m, trim_rad, shape=shape) if lid else None
+    if x_mid_m == 0.0:
+        return mesh, lid_mesh
+    return mesh.translated_x(x_mid_m), (lid_mesh.translated_x(x_mid_m) if lid_mesh is not None else None)
 
 
 def max_panel_size(mesh: AbstractMesh) -> float:

@@ -352,17 +352,35 @@ def attach_hydrodynamics(
     return packed, kernel, state_space, excitation
 
 
+#: trims below this [rad] are meshed as none (1e-10 rad moves the ends of a 100 m hull by 5 nm)
+TRIM_ROUND_OFF_RAD = 1e-10
+
+
 def build_hull_hydrodynamics(vessel: Vessel, path: str | Path | None = None, progress: bool = True) -> Path:
     """Run the BEM for the vessel's side hulls at its equilibrium draft and trim; write NetCDF.
 
-    The frequency range runs from ``hydro.omega_min_rad_s`` in steps of
-    ``hydro.d_omega_rad_s`` up to the highest frequency the mesh resolves
+    One hull is meshed at the solved heave and trim and solved alone, its coefficients
+    doubled (:func:`ses_sim.hydro.bem.solve_hull_mesh`):
+
+    - a box or Wigley hull by its own mesher (:func:`ses_sim.hydro.mesh.offset_demihull`):
+      centred on the CG with both its symmetries, off it built at its own midship and
+      moved there (exact untrimmed, an O(x_mid θ²) shift along the keel at a trim θ);
+    - a sections hull lofted from its offset table
+      (:func:`ses_sim.hydro.mesh.sections_hull_mesh`), a mesh hull read from its file
+      (port-starboard symmetric if the file is), both then rotated and raised into place
+      (:func:`ses_sim.hydro.mesh.immersed_hull`) and given a lid under their waterline
+      (:func:`ses_sim.hydro.mesh.waterline_lid`).
+
+    ``hydro.panel_size_m`` is the target panel edge of the meshers and of the lids (no
+    longer than the hull's own longest edge); a mesh file keeps its own panels. The
+    frequency range runs from ``hydro.omega_min_rad_s`` in steps of
+    ``hydro.d_omega_rad_s`` up to the highest frequency the hull and lid resolve
     (panel ≤ λ/8); the kernel's higher frequencies come from the stated tail of
     :func:`ses_sim.hydro.kernels.retardation_kernels`.
     """
-    from .hydro.bem import solve_demihull
+    from .hydro import mesh as hm
+    from .hydro.bem import solve_hull_mesh
     from .hydro.dataset import write_hydro
-    from .hydro.mesh import demihull_mesh, max_panel_size, resolved_omega_max
 
     from .model import assemble
     from .equilibrium import solve_equilibrium
@@ -373,21 +391,48 @@ def build_hull_hydrodynamics(vessel: Vessel, path: str | Path | None = None, pro
     if out is None:
         raise HydroDataError(f"{vessel.name}: set hydro.file or give an output path")
     h, hy, env = vessel.hull, vessel.hydro, vessel.environment
-    if h.kind not in ("box", "wigley"):
-        raise HydroDataError(f"hull.kind: the BEM runner meshes box and Wigley hulls; a {h.kind} hull is not "
-                             "supported yet")
-    x_mid = h.x_aft_m + 0.5 * h.length_m
-    if abs(x_mid) > 1e-9:
-        raise HydroDataError("hull.x_aft_m: the BEM runner places the hulls centred on the CG (x_aft_m = "
-                             f"-length_m/2 = {-h.length_m / 2}); an offset hull is not supported yet")
     eq = solve_equilibrium(assemble(vessel))
-    # the largest panel of the mesh actually built (diagonals, clipping) sets the range
-    panel = max_panel_size(demihull_mesh(h.length_m, h.beam_m, eq.draft_m, hy.panel_size_m, eq.trim_rad, shape=h.kind))
-    omega = np.arange(hy.omega_min_rad_s, resolved_omega_max(panel, env.g_m_s2), hy.d_omega_rad_s)
+    # a trim of round-off (1e-19 rad for a craft balanced fore and aft) is none: the
+    # meshes then keep their fore-aft symmetry and need no clip at the waterline
+    trim = eq.trim_rad if abs(eq.trim_rad) > TRIM_ROUND_OFF_RAD else 0.0
+    extent = hull_extent(vessel)
     try:
-        ds = solve_demihull(h.length_m, h.beam_m, eq.draft_m, eq.trim_rad, omega, hy.panel_size_m,
-                            rho=env.rho_water_kg_m3, g=env.g_m_s2, n_hulls=2, lid=True, progress=progress,
-                            cache=True, shape=h.kind)
+        if h.kind in ("box", "wigley"):
+            mesh, lid = hm.offset_demihull(h.length_m, h.beam_m, eq.draft_m, hy.panel_size_m, trim,
+                                           h.x_aft_m + 0.5 * h.length_m, shape=h.kind)
+        else:
+            if h.kind == "sections":
+                t = h.sections
+                # a row of vertices on the waterline: untrimmed, the clip then cuts no panel
+                surface = hm.sections_hull_mesh(t.x_m, t.z_m, t.half_breadth_m, hy.panel_size_m, level_m=-eq.heave_m)
+            else:
+                from capytaine import Mesh
+
+                from .hull_geometry import read_hull_mesh
+
+                surface = hm.port_starboard_half(Mesh(*read_hull_mesh(vessel.mesh_path()), auto_check=False,
+                                                      name=vessel.mesh_path().name))
+            mesh = hm.immersed_hull(surface, eq.heave_m, trim)
+            # no lid panel longer than the hull's: the lid would cap the frequency range
+            lid = hm.waterline_lid(mesh, min(hy.panel_size_m, hm.max_panel_size(mesh)))
+    except ValueError as err:
+        raise HydroDataError(f"hull ({h.kind}): cannot mesh it at the equilibrium (draft {eq.draft_m:.3f} m, trim "
+                             f"{np.degrees(trim):.3f} deg): {str(err).splitlines()[0]}") from None
+    # the largest panel of the meshes actually built (diagonals, clipping) sets the range
+    panel = max(hm.max_panel_size(mesh), hm.max_panel_size(lid))
+    w_max = hm.resolved_omega_max(panel, env.g_m_s2)
+    omega = np.arange(hy.omega_min_rad_s, w_max, hy.d_omega_rad_s)
+    if omega.size == 0:
+        fix = "refine the mesh file" if h.kind == "mesh" else "lower hydro.panel_size_m"
+        raise HydroDataError(f"hydro.omega_min_rad_s: the {h.kind} hull's longest panel edge {panel:.3f} m resolves "
+                             f"omega <= {w_max:.3f} rad/s only (panel <= lambda/8), below omega_min "
+                             f"{hy.omega_min_rad_s:g} rad/s: {fix}")
+    try:
+        ds = solve_hull_mesh(mesh, lid, omega, draft_m=eq.draft_m, trim_rad=trim, hull_kind=h.kind, n_hulls=2,
+                             length_m=extent.length_m, beam_m=extent.beam_m, rho=env.rho_water_kg_m3, g=env.g_m_s2,
+                             progress=progress, cache=True,
+                             source=(f"ses_sim.hull.build_hull_hydrodynamics: {h.kind} hull of {vessel.name}, "
+                                     f"x {extent.x_aft_m:g} .. {extent.x_fwd_m:g} m"))
     except ValueError as err:
         raise HydroDataError(f"hydro: {str(err).splitlines()[0]}") from None
     ds.attrs.update(vessel=vessel.name)
