@@ -66,7 +66,7 @@ import numpy as np  # noqa: E402
 import bench_run  # noqa: E402
 import common  # noqa: E402
 from bench_run import DT_S, LOG_RATE_HZ, Inputs, timed_segment, warm_start  # noqa: E402
-from common import best_times_interleaved, child_env  # noqa: E402
+from common import best_times_interleaved, child_env, machine_lines  # noqa: E402
 
 VESSEL = "ses35"
 SPECTRUM, HS_M, TP_S, SEED = "jonswap", 0.5, 6.0, 1  # bench_long.py's sea (the CLI default)
@@ -470,7 +470,7 @@ def _met(ok: bool) -> str:
 
 
 def render(res: dict) -> str:
-    m, st, wt, lg = res["machine"], res["steps"], res["wave_table"], res["long"]
+    st, wt, lg = res["steps"], res["wave_table"], res["long"]
     nl = f"nonlinear_{DEFAULT_STATIONS}"
     c_lin, c_nl = st["cases"]["linear"], st["cases"][nl]
     lti = st["lti"]["linear_inputs"]
@@ -487,16 +487,8 @@ def render(res: dict) -> str:
         "table's `hull.stations` stations at every evaluation, one wave-table column per station); *linear*: as "
         "shipped.",
         "",
-        f"Machine: {m['cpus']} CPUs, shared with other jobs; Python {m['python']}, numpy {m['numpy']}, numba "
-        f"{m['numba']}; commit {m['git_commit'][:10]}{' (tracked files modified)' if m['git_dirty'] else ''}. "
-        "Absolute times are noise on this machine; the ratios of runs made side by side are the result (medians "
-        f"of interleaved repetitions). Whole benchmark: {res['total_wall_s']:.0f} s wall"
-        f"{' (--quick)' if res['quick'] else ''}.",
-        "",
     ]
-    if res["sources"]["changed_during_run"]:
-        lines += ["**The package sources changed while the benchmark ran** (other work on the tree): figures "
-                  "from different sections may belong to different code.", ""]
+    lines += machine_lines(res, "medians of interleaved repetitions")
     lines += [
         "## Goals",
         "",

@@ -72,7 +72,7 @@ import numpy as np
 # --child runs. Nothing of ses_sim is imported at module level: the --child steps runs
 # of section 6 import the pre-refactor tree, whose API differs.
 import common
-from common import best_time, best_times_interleaved, child_env
+from common import best_time, best_times_interleaved, child_env, machine_lines
 
 VESSEL = "ses35"
 SPECTRUM, HS_M, TP_S, SEED = "jonswap", 0.5, 6.0, 1  # the CLI default sea
@@ -1017,16 +1017,8 @@ def render(res: dict) -> str:
         f"valves'); convolution kernel {res['case']['kernel_duration_s']:.0f} s ({s['kernel_lags']} half-step "
         "lags). The right-hand side is generated from the subsystem declarations (`model.code`).",
         "",
-        f"Machine: {m['cpus']} CPUs, shared with other jobs; Python {m['python']}, numpy {m['numpy']}, "
-        f"numba {m['numba']}; commit {m['git_commit'][:10]}{' (dirty tree)' if m['git_dirty'] else ''}. "
-        "Absolute times are noise on this machine (minimum of repeats quoted); the ratios of runs made side "
-        f"by side are the result. Whole benchmark: {res['total_wall_s']:.0f} s wall"
-        f"{' (--quick)' if res['quick'] else ''}.",
-        "",
     ]
-    if res["sources"]["changed_during_run"]:
-        lines += ["**The package sources changed while the benchmark ran** (other work on the tree): figures "
-                  "from different sections may belong to different code.", ""]
+    lines += machine_lines(res, "minimum of repeats quoted")
     lines += [
         "## Goals",
         "",

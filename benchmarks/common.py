@@ -145,3 +145,22 @@ def write_results(name: str, res: dict, report: str) -> None:
     RESULTS.mkdir(parents=True, exist_ok=True)
     write_atomic(RESULTS / f"{name}.json", json.dumps(res, indent=2) + "\n")
     write_atomic(RESULTS / f"{name}.md", report)
+
+
+def machine_lines(res: dict, quoted: str) -> list[str]:
+    """The report's paragraph on the machine and the commit, and a warning if the sources changed meanwhile.
+
+    ``quoted`` says which figure of the repeats is given ("minimum of repeats quoted").
+    """
+    m = res["machine"]
+    lines = [
+        f"Machine: {m['cpus']} CPUs, shared with other jobs; Python {m['python']}, numpy {m['numpy']}, "
+        f"numba {m['numba']}; commit {m['git_commit'][:10]}{' (tracked files modified)' if m['git_dirty'] else ''}. "
+        f"Absolute times are noise on this machine ({quoted}); the ratios of runs made side by side are the "
+        f"result. Whole benchmark: {res['total_wall_s']:.0f} s wall{' (--quick)' if res['quick'] else ''}.",
+        "",
+    ]
+    if res["sources"]["changed_during_run"]:
+        lines += ["**The package sources changed while the benchmark ran** (other work on the tree): figures "
+                  "from different sections may belong to different code.", ""]
+    return lines
