@@ -324,7 +324,7 @@ def format_report(report: xr.Dataset) -> str:
         f"B(omega) extension above the last BEM frequency {a['omega_cut']:g} rad/s up to "
         f"{a['omega_ext_max']:g} rad/s: {a['tail_law']}",
         f"Below the first BEM frequency: {a['low_frequency_law']}",
-        f"First irregular frequency (box demi-hull): "
+        f"First irregular frequency (as for a box of the file's L, B, T): "
         f"{'unknown geometry' if not np.isfinite(w_irr) else f'{w_irr:.2f} rad/s'}; lid used: {a['lid_used']}",
         f"Thresholds: decay <= {a['decay_threshold']:g}, Ogilvie <= {a['ogilvie_threshold']:g} "
         f"(over {a['ogilvie_range']}), spike > {a['spike_threshold']:g} of pair peak",
