@@ -115,6 +115,13 @@ class Hull(_Strict):
         None, description="spacing of the section table's levels (default: a 20th of the draft, or of the height of "
         "the sections or mesh over 40)")
 
+    @model_validator(mode="before")
+    @classmethod
+    def _renamed(cls, data):
+        if isinstance(data, dict) and "shape" in data:
+            raise ValueError(f"shape: renamed to kind (hull.kind = {data['shape']!r}): rename the key")
+        return data
+
     @model_validator(mode="after")
     def _kind_inputs(self) -> "Hull":
         dims = ("length_m", "beam_m", "draft_m", "x_aft_m")
@@ -127,10 +134,6 @@ class Hull(_Strict):
         if extra:
             raise ValueError(f"{extra[0]}: not used by a {self.kind} hull (hull.kind = {self.kind!r}): remove it")
         return self
-
-    @property
-    def x_fwd_m(self) -> float:
-        return self.x_aft_m + self.length_m
 
 
 class Hydro(_Strict):
@@ -277,7 +280,7 @@ class HullExtent(NamedTuple):
 def extent_from_config(hull: Hull) -> HullExtent | None:
     """The extent of a box, Wigley or sectioned hull from its config; None for a mesh (read the file)."""
     if hull.kind in ("box", "wigley"):
-        return HullExtent(hull.x_aft_m, hull.x_fwd_m, hull.draft_m, hull.beam_m)
+        return HullExtent(hull.x_aft_m, hull.x_aft_m + hull.length_m, hull.draft_m, hull.beam_m)
     if hull.kind == "sections":
         t = hull.sections
         wide = [k for k in range(len(t.z_m)) if any(row[k] > 0.0 for row in t.half_breadth_m)]
@@ -334,6 +337,9 @@ class Vessel(_Strict):
                              "waterline: the cushion needs it above the water")
         if c.wet_deck_height_m <= max(self.bow_seal.edge_height_m, self.stern_seal.edge_height_m):
             raise ValueError("cushion.wet_deck_height_m: must be above the seal edges")
+        if self.hull.top_m is not None and self.hull.top_m < c.wet_deck_height_m:
+            raise ValueError(f"hull.top_m: {self.hull.top_m} m is below the wet deck ({c.wet_deck_height_m} m): the "
+                             "side hulls reach up to it at least")
         extent = extent_from_config(self.hull)
         if extent is not None:  # a mesh hull is checked when its file is read (ses_sim.hull_geometry)
             check_hull_fits(self, extent)

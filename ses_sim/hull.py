@@ -111,9 +111,9 @@ GEOMETRY_TOLERANCE = 0.02
 def check_hydro_matches(ds: xr.Dataset, vessel: Vessel, equilibrium: Equilibrium, source: str) -> None:
     """Raise :class:`HydroDataError` if the BEM data was built for another hull, draft or trim.
 
-    The hull: the file's displaced volume and waterplane area (from its heave stiffness
-    ρ g A_wp) against the section table's at the file's draft and trim, within
-    :data:`GEOMETRY_TOLERANCE`. Then the draft and trim against the equilibrium.
+    The hull: the file's displaced volume and its hydrostatic stiffness (waterplane area,
+    pitch stiffness, their coupling) against the section table's at the file's draft and
+    trim, within :data:`GEOMETRY_TOLERANCE`. Then the draft and trim against the equilibrium.
     """
     env = vessel.environment
     rebuild = f"rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`"
@@ -127,15 +127,21 @@ def check_hydro_matches(ds: xr.Dataset, vessel: Vessel, equilibrium: Equilibrium
     if np.isfinite(draft) and np.isfinite(trim):
         geometry = table_hydrostatics(section_table(vessel), hull_extent(vessel).draft_m - draft, trim,
                                       env.rho_water_kg_m3, env.g_m_s2)
-        stored = {"displaced volume": float(ds["displaced_volume"]) if "displaced_volume" in ds else np.nan,
-                  "waterplane area": float(ds["hydrostatic_stiffness"].sel(influenced_dof="Heave", radiating_dof="Heave"))
-                  / (env.rho_water_kg_m3 * env.g_m_s2)}
-        for (what, value), own in zip(stored.items(), (geometry["displaced_volume"], geometry["waterplane_area"])):
-            if np.isfinite(value) and not abs(value - own) <= GEOMETRY_TOLERANCE * own:
+        rho_g = env.rho_water_kg_m3 * env.g_m_s2
+        c = _pairs(ds["hydrostatic_stiffness"]) / rho_g
+        own_c = geometry["stiffness"] / rho_g
+        # (what, the file's, the geometry's, the scale of the difference)
+        checks = [("displaced volume", float(ds["displaced_volume"]) if "displaced_volume" in ds else np.nan,
+                   geometry["displaced_volume"], geometry["displaced_volume"]),
+                  ("waterplane area (C33 / rho g)", c[0, 0], own_c[0, 0], own_c[0, 0]),
+                  ("pitch stiffness (C55 / rho g)", c[1, 1], own_c[1, 1], own_c[1, 1]),
+                  ("heave-pitch coupling (C35 / rho g)", c[0, 1], own_c[0, 1], np.sqrt(own_c[0, 0] * own_c[1, 1]))]
+        for what, value, own, scale in checks:
+            if np.isfinite(value) and not abs(value - own) <= GEOMETRY_TOLERANCE * scale:
                 raise HydroDataError(
                     f"hydro.file: {source} has a {what} of {value:.4g} at its draft {draft:.3f} m, the hull geometry "
-                    f"({vessel.hull.kind}) {own:.4g} ({value / own - 1:+.1%}, beyond {GEOMETRY_TOLERANCE:.0%}): the "
-                    f"file is of another hull: {rebuild}, or correct [hull]")
+                    f"({vessel.hull.kind}) {own:.4g} (off by {abs(value - own) / scale:.1%} of it, beyond "
+                    f"{GEOMETRY_TOLERANCE:.0%}): the file is of another hull: {rebuild}, or correct [hull]")
     if not (abs(draft - equilibrium.draft_m) <= vessel.hydro.draft_tolerance_m
             and abs(trim - equilibrium.trim_rad) <= TRIM_TOLERANCE_RAD):
         raise HydroDataError(

@@ -52,11 +52,11 @@ class RunningStatistics:
         """Start of the window the statistics cover [s] (0 if the run ended before the ramp did)."""
         return self.after_s if self._after.n > 0 else 0.0
 
-    def dataset(self) -> xr.Dataset:
+    def dataset(self, whole_run: bool = False) -> xr.Dataset:
         """The statistics as a dataset: one variable per channel along ``stat`` = mean, rms,
         max_abs, min and share_nonpositive (the share of samples at or below zero: a closed
-        seal gap, a keel out of the water)."""
-        m = self._after if self._after.n > 0 else self._all
+        seal gap, a keel out of the water). After the ramp, or over the ``whole_run``."""
+        m = self._after if self._after.n > 0 and not whole_run else self._all
         columns = m.result()
         data = {name: ("stat", [c[i] for c in columns]) for i, name in enumerate(self.names)}
         return xr.Dataset(data, coords={"stat": ["mean", "rms", "max_abs", "min", "share_nonpositive"]})
@@ -121,13 +121,22 @@ def equilibrium_table(eq: Equilibrium) -> str:
 LINEAR_RANGE_SHARE = 0.1
 
 
-def linear_range_line(departure_n: float, buoyancy_n: float) -> str:
-    """The summary's line on how far the nonlinear hull restoring went beyond its linearisation."""
+def linear_range_line(departure_n: float, buoyancy_n: float, keel_out_share: float) -> str:
+    """The summary's line on how far the nonlinear hull restoring went beyond its linearisation.
+
+    The motion left the linear hull model's range when the heave force departed from its
+    linearisation by more than :data:`LINEAR_RANGE_SHARE` of the buoyancy at rest, or a keel
+    left the water at a seal station (``keel_out_share`` of the time, the larger end).
+    """
     share = departure_n / buoyancy_n if buoyancy_n > 0.0 else float("inf")
-    verdict = (f"beyond {LINEAR_RANGE_SHARE:.0%}: the motion left the range where the linear hull model holds"
-               if share > LINEAR_RANGE_SHARE else f"within {LINEAR_RANGE_SHARE:.0%}: the linear hull model would hold")
-    return (f"  {'hull force beyond linear':26s} up to {departure_n / 1e3:.3g} kN, {share:.1%} of the hulls' "
-            f"buoyancy at rest ({verdict})")
+    if share > LINEAR_RANGE_SHARE or keel_out_share > 0.0:
+        why = [f"beyond {LINEAR_RANGE_SHARE:.0%}"] if share > LINEAR_RANGE_SHARE else []
+        why += [f"a keel out of the water {keel_out_share:.1%} of the time"] if keel_out_share > 0.0 else []
+        verdict = f"{' and '.join(why)}: the motion left the range where the linear hull model holds"
+    else:
+        verdict = f"within {LINEAR_RANGE_SHARE:.0%}, keels immersed: the linear hull model would be close"
+    return (f"  {'hull force beyond linear':26s} up to {departure_n / 1e3:.3g} kN over the run, {share:.1%} of "
+            f"the hulls' buoyancy at rest ({verdict})")
 
 
 def summary_table(result) -> str:
@@ -155,8 +164,11 @@ def summary_table(result) -> str:
         lines.append(f"  {'keel out of the water':26s} at the bow seal {stat('keel_immersion_fwd', 'share_nonpositive'):.1%}, "
                      f"at the stern seal {stat('keel_immersion_aft', 'share_nonpositive'):.1%} of the time")
     if "f_hydrostatic_nonlinear" in stats:
-        lines.append(linear_range_line(stat("f_hydrostatic_nonlinear", "max_abs"),
-                                       result.equilibrium.output("f_hydrostatic_heave")))
+        # over the whole run: a free decay's largest excursion comes before the ramp ends
+        whole = result.statistics.dataset(whole_run=True)
+        lines.append(linear_range_line(
+            float(whole["f_hydrostatic_nonlinear"].sel(stat="max_abs")), result.equilibrium.output("f_hydrostatic_heave"),
+            max(float(whole[k].sel(stat="share_nonpositive")) for k in ("keel_immersion_fwd", "keel_immersion_aft"))))
     lines.append(f"  {'wet-deck clearance':26s} least {stat('wet_deck_clearance', 'min'):.3g} m")
     par = result.sea.parameters
     if "spectrum" in par and "hs_m" in par:

@@ -186,7 +186,8 @@ def test_the_kernel_gives_the_clipped_box_in_and_out_of_the_water(nonlinear_ses3
     model, layout = eq.model, eq.model.layout
     stations = section_table(vessel).x_m
     z3_eq = eq.heave_m
-    for heave, pitch, zeta in ((0.5, 0.0, 0.0), (1.0, 0.0, 0.0), (-0.8, 0.0, 0.2), (-0.2, 0.0, -0.1), (0.3, 0.02, 0.0), (0.75, 0.0, 0.0)):
+    for heave, pitch, zeta in ((0.5, 0.0, 0.0), (1.0, 0.0, 0.0), (-0.8, 0.0, 0.2), (-0.2, 0.0, -0.1),
+                               (0.3, 0.02, 0.0), (0.75, 0.0, 0.0)):
         y = eq.state()
         y[layout.state("heave")], y[layout.state("pitch")] = heave, pitch
         wave = {f"{STATION_WAVE}{i}": zeta for i in range(stations.size)}
@@ -199,15 +200,47 @@ def test_the_kernel_gives_the_clipped_box_in_and_out_of_the_water(nonlinear_ses3
     assert f == 0.0                                      # the last case: the hulls clear of the water
 
 
-def test_small_waves_reproduce_the_linear_run(ses35):
+def test_the_kernel_reads_each_station_s_own_wave(nonlinear_ses35):
+    """A wave crest over the bow and a trough aft (and the reverse): the kernel's force and moment are the
+    station sum of :func:`ses_sim.hydro.geometry.restoring` with each station's own elevation, and its
+    departure channel is the force less its linearisation (F0 + ρ g Σ b_i δw_i)."""
+    from ses_sim.model import evaluate_at
+    from ses_sim.subsystems.hydrostatics import STATION_WAVE
+
+    vessel, eq = nonlinear_ses35
+    model, layout, table = eq.model, eq.model.layout, section_table(vessel)
+    for amplitude, k in ((0.6, 0.15), (-0.9, 0.3)):
+        zeta = amplitude * np.sin(k * table.x_m)
+        y = eq.state()
+        y[layout.state("heave")], y[layout.state("pitch")] = 0.2, -0.01
+        _, o = evaluate_at(model, y, {f"{STATION_WAVE}{i}": z for i, z in enumerate(zeta)})
+        f, m, _ = geo.restoring(table, eq.heave_m + 0.2, eq.trim_rad - 0.01, zeta, RHO, G)
+        assert model.output(o, "f_hydrostatic_heave") == pytest.approx(f, rel=1e-10)
+        assert model.output(o, "f_hydrostatic_pitch") == pytest.approx(m, rel=1e-10)
+        b = geo.waterline_breadth(table, eq.heave_m, eq.trim_rad)
+        linear = eq.output("f_hydrostatic_heave") + RHO * G * table.n_hulls * table.slice_m * np.sum(
+            b * (zeta - 0.2 - 0.01 * table.x_m))
+        assert model.output(o, "f_hydrostatic_nonlinear") == pytest.approx(f - linear, rel=1e-8)
+
+
+@pytest.mark.parametrize("name, speed_kn", [("ses35", 50.0), ("ses35w", 30.0)])
+def test_small_waves_reproduce_the_linear_run(name, speed_kn):
     """At small amplitude the nonlinear restoring (with the excitation less its Froude–Krylov part) is the
-    linear model again: heave, pitch and cushion pressure within 0.5 % RMS."""
+    linear model again: heave, pitch and cushion pressure within 0.5 % RMS, for the box and for the
+    Wigley hulls (whose breadth changes with the level, so the Froude–Krylov part must be taken at rest).
+
+    ses35w at 30 kn: at 50 kn the Munk moment leaves it a pitch mode of about 110 s, nearly neutral, and
+    at rest the hull mode is barely damped; either way the free transient the ramp leaves, moved by the
+    table's C55 (0.16 % above the BEM mesh's), is a visible part of a 40 s run (0.5-1 %).
+    """
+    from ses_sim.config import load_vessel
     from ses_sim.run import RunOptions, simulate
     from ses_sim.waves import regular
 
+    vessel = with_value(load_vessel(name), "operation.speed_kn", speed_kn, "test")
     options = RunOptions(duration_s=40.0, ramp_s=10.0, progress=False, keep_traces=True)
     sea = regular(0.1, 6.0)
-    traces = {mode: simulate(with_value(ses35, "hull.restoring", mode, "test"), sea, options).traces
+    traces = {mode: simulate(with_value(vessel, "hull.restoring", mode, "test"), sea, options).traces
               for mode in ("linear", "nonlinear")}
     settled = traces["linear"].time.values > 20.0
     for channel in ("heave", "pitch", "p_cushion"):
@@ -325,3 +358,19 @@ def test_the_linear_model_of_the_nonlinear_restoring_is_the_linear_model(ses35):
     for channel in ("heave", "pitch", "p_cushion"):
         peak = float(np.abs(linear[channel]).max())
         assert float(np.abs(nonlinear[channel] - linear[channel]).max()) <= 5e-3 * peak, channel
+
+
+def test_a_curved_closed_mesh_is_cut_into_its_sections():
+    """A closed horizontal circular cylinder (sloped segments in every cut): the area below each level against
+    the circular segment, to the polygon's own error."""
+    cpt = pytest.importorskip("capytaine")
+    radius, centre_z, n_theta = 0.5, -0.2, 128
+    m = cpt.mesh_horizontal_cylinder(length=10.0, radius=radius, center=(0.0, 0.0, centre_z),
+                                     resolution=(4, n_theta, 8)).merged()
+    table = geo.mesh_table(np.asarray(m.vertices), np.asarray(m.faces), n_stations=8, dz_m=0.05)
+    h = np.clip(table.z_m - (centre_z - radius), 0.0, 2 * radius)        # depth of water over the bottom
+    segment = radius**2 * np.arccos(1 - h / radius) - (radius - h) * np.sqrt(np.maximum(2 * radius * h - h**2, 0.0))
+    polygon_error = (2 * np.pi / n_theta) ** 2 / 6                        # an inscribed polygon's area deficit
+    for row in table.area_m2:
+        np.testing.assert_allclose(row, segment, atol=1.5 * polygon_error * np.pi * radius**2)
+    assert table.area_m2[0, -1] == pytest.approx(np.pi * radius**2, rel=1.5 * polygon_error)

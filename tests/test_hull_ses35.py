@@ -80,6 +80,11 @@ def test_hydro_built_for_another_hull_is_refused(hull, ses35):
                 check_hydro_matches(hull.data, other_hull, eq, "test.nc")
         else:
             check_hydro_matches(hull.data, other_hull, eq, "test.nc")
+    # the same volume and waterplane on a longer, narrower box: the pitch stiffness tells them apart
+    longer = with_value(ses35, "hull", dict(ses35.hull.model_dump(exclude_none=True), length_m=40.0, beam_m=0.49,
+                                            x_aft_m=-20.0, spacing_m=8.49), "test")
+    with pytest.raises(HydroDataError, match=r"pitch stiffness \(C55 / rho g\) of 3992.*5214"):
+        check_hydro_matches(hull.data, longer, eq, "test.nc")
     ds = hull.data.copy(deep=True)
     ds["displaced_volume"] = ds["displaced_volume"] * np.nan      # a WAMIT file may have no volume: the waterplane
     ds["hydrostatic_stiffness"] = ds["hydrostatic_stiffness"] * 1.05

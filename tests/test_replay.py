@@ -147,7 +147,7 @@ def test_hull_transform_moves_the_bow_by_heave_and_pitch(rrd, run_log, vessel):
     j = int(np.argmin(np.abs(t - float(ds["time"][i]))))
     qx, qy, qz, qw = quats[j][0]
     # Rotate the bow point (x_bow, 0, 0) by the quaternion, then translate.
-    x_bow = vessel.hull.x_fwd_m
+    x_bow = (vessel.hull.x_aft_m + vessel.hull.length_m)
     v = np.array([x_bow, 0.0, 0.0])
     u, w = np.array([qx, qy, qz]), qw
     rotated = v + 2 * w * np.cross(u, v) + 2 * np.cross(u, np.cross(u, v))
@@ -177,7 +177,7 @@ def test_water_surface_is_the_logged_sea(rrd, run_log, vessel):
     assert np.ptp(expected) > 0.3  # the surface is not flat along the hull
     np.testing.assert_allclose(xyz[:, 2], expected, atol=1e-5)
     # The strip covers both hulls and reaches past both ends.
-    assert xyz[:, 0].min() < vessel.hull.x_aft_m and xyz[:, 0].max() > vessel.hull.x_fwd_m
+    assert xyz[:, 0].min() < vessel.hull.x_aft_m and xyz[:, 0].max() > (vessel.hull.x_aft_m + vessel.hull.length_m)
     assert xyz[:, 1].max() > 0.5 * vessel.hull.spacing_m + 0.5 * vessel.hull.beam_m
 
 
@@ -198,7 +198,7 @@ def test_meshes_are_at_the_equilibrium_pose(vessel):
     assert vertices[:, 1].max() == pytest.approx(0.5 * h.spacing_m + 0.5 * h.beam_m)
     # Keel at the bow: design draft, raised by the heave, lowered by the bow-down trim.
     bow_keel = vertices[np.argmax(vertices[:, 0] - vertices[:, 2])]
-    assert bow_keel[2] == pytest.approx(0.1 - h.x_fwd_m * math.sin(0.01) - h.draft_m * math.cos(0.01))
+    assert bow_keel[2] == pytest.approx(0.1 - (h.x_aft_m + h.length_m) * math.sin(0.01) - h.draft_m * math.cos(0.01))
     tip = geometry.bow_edge
     assert tip[2] == pytest.approx(0.1 + vessel.bow_seal.edge_height_m * math.cos(0.01)
                                    - c.x_fwd_m * math.sin(0.01))
