@@ -311,7 +311,7 @@ def mesh_table(vertices: np.ndarray, faces: np.ndarray, n_stations: int = 40, dz
     for i, xc in enumerate(x):
         side = v[:, :, 0] >= xc
         cut = side.any(axis=1) & ~side.all(axis=1)
-        p = _cut_segments(v[cut], side[cut], xc)        # (n_cut, 2 points, (y, z))
+        p = cut_segments(v[cut], side[cut], xc)        # (n_cut, 2 points, (y, z))
         tangent = np.stack([-normal[cut, 2], normal[cut, 1]], axis=1)
         flip = np.einsum("ij,ij->i", p[:, 1] - p[:, 0], tangent) < 0.0
         p[flip] = p[flip][:, ::-1]
@@ -319,8 +319,12 @@ def mesh_table(vertices: np.ndarray, faces: np.ndarray, n_stations: int = 40, dz
     return SectionTable(x, dx, z, np.maximum.accumulate(np.maximum(area, 0.0), axis=1), n_hulls, "mesh")
 
 
-def _cut_segments(v: np.ndarray, side: np.ndarray, xc: float) -> np.ndarray:
-    """The (y, z) end points where the plane x = xc cuts each triangle (two of its edges cross it)."""
+def cut_segments(v: np.ndarray, side: np.ndarray, xc: float) -> np.ndarray:
+    """The end points where a plane cuts each triangle ``v`` (n, 3, 3), in the two coordinates after the first.
+
+    ``side`` (n, 3) says which vertices lie at or past the plane ``v[..., 0] = xc``; exactly two
+    edges of each triangle cross it.
+    """
     points = []
     for a, b in ((0, 1), (1, 2), (2, 0)):
         crosses = side[:, a] != side[:, b]

@@ -698,7 +698,7 @@ def waterline_lid(wetted: AbstractMesh, panel_size_m: float,
         that hollow), with the hull's nesting of reflection symmetries (built on
         the stored half or quarter).
     """
-    from .geometry import _cut_segments, triangles_of
+    from .geometry import cut_segments, triangles_of
 
     if not np.isfinite(panel_size_m) or panel_size_m <= 0.0:
         raise ValueError(f"panel_size_m must be a positive finite number, got {panel_size_m!r}")
@@ -715,7 +715,7 @@ def waterline_lid(wetted: AbstractMesh, panel_size_m: float,
     cut = side.any(axis=1) & ~side.all(axis=1)
     if not cut.any():
         raise ValueError(f"the wetted hull has no waterline at z = {z:.4f} m to put a lid on")
-    segments = _cut_segments(v[cut], side[cut], z)                 # (n, 2, (x, y))
+    segments = cut_segments(v[cut], side[cut], z)                 # (n, 2, (x, y))
     x_lo, x_hi = float(segments[..., 0].min()), float(segments[..., 0].max())
     inset = 1e-6 * (x_hi - x_lo)                                 # off an end wall lying in a station's plane
     nx = _n_panels(x_hi - x_lo, panel_size_m, even=False)

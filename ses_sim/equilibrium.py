@@ -7,9 +7,10 @@ pressure ``p_c`` and bag pressure ``p_s`` (plenums: steady mass balance, fan flo
 leakage + feed flow). The craft finds the height at which the fans' air escapes.
 
 The residuals are the time loop's own right-hand side at zero motion, so the
-equilibrium is an exact rest point of the simulation. Hull buoyancy here is the exact immersed volume of the box
-hulls at the trial draft and trim; the run linearises it about the solution with
-the BEM mesh's stiffness.
+equilibrium is an exact rest point of the simulation. Hull buoyancy here is the
+hulls' section table at the trial draft and trim (:mod:`ses_sim.hydro.geometry`, any
+hull kind); the linear restoring linearises it about the solution with the BEM mesh's
+stiffness.
 
 Closed plenums (no fan, sealed, no feed) have no flow balance: their air mass is an
 input. A closed cushion is given the air that floats the craft at its design
@@ -74,7 +75,8 @@ class Equilibrium:
 
     @property
     def draft_m(self) -> float:
-        """Keel depth of the side hulls at x = 0 below the calm waterline [m]."""
+        """Depth of the side hulls' lowest point below the calm waterline, untrimmed [m] (the keel at x = 0
+        of a box or Wigley hull)."""
         from .hull_geometry import hull_extent
 
         return hull_extent(self.model.vessel).draft_m - self.heave_m

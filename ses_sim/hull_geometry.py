@@ -8,7 +8,6 @@ one, and checks a mesh hull against the cushion as the config checks the others.
 from __future__ import annotations
 
 import hashlib
-import logging
 import warnings
 from pathlib import Path
 
@@ -17,8 +16,6 @@ import numpy as np
 from .config import HullExtent, Vessel, check_hull_fits, extent_from_config
 from .errors import ConfigError
 from .hydro.geometry import SectionTable, box_table, mesh_table, sections_table, wigley_table
-
-LOG = logging.getLogger(__name__)
 
 #: formats Capytaine reads itself; every other suffix goes to meshio
 CAPYTAINE_FORMATS = {".gdf", ".pnl", ".hst", ".mar", ".nem", ".msh_nemoh", ".rad", ".tec"}

@@ -46,7 +46,7 @@ def test_ses35w_is_ses35_but_for_its_hulls(ses35, ses35w):
     assert ses35w.hydro.model_dump(exclude={"file"}) == ses35.hydro.model_dump(exclude={"file"})
     h = ses35w.hull
     assert h.kind == "wigley" and h.length_m == ses35.hull.length_m
-    assert h.x_aft_m == -0.5 * h.length_m                # the BEM runner meshes hulls centred on the CG
+    assert h.x_aft_m == -0.5 * h.length_m                # centred on the CG, like ses35's boxes
     assert h.spacing_m - h.beam_m >= ses35w.cushion.beam_m   # the cushion fits between the inner sides
     for key in ("source", "from_source", "side_hulls", "spacing", "hydro"):
         assert ses35w.provenance.get(key), key
