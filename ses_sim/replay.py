@@ -16,9 +16,15 @@ Recording layout (timeline ``sim_time``, a duration [s] from the run start):
   rotation ``η5`` about +y (right-handed, so positive pitch is bow down and a hull
   point at x moves up by ``η3 − x sin η5``).
 * ``world/hull/demihull_port``, ``world/hull/demihull_starboard``,
-  ``world/hull/wet_deck`` — static box meshes in the hull frame; the equilibrium
+  ``world/hull/wet_deck`` — static meshes in the hull frame; the equilibrium
   sinkage and trim are built into their vertices, so that zero motion is the
-  equilibrium pose. The deck thickness is for display only.
+  equilibrium pose. Each side hull is drawn in its own shape, whatever its kind,
+  from its section table (:func:`ses_sim.hull_geometry.section_table`, the table
+  its buoyancy is computed from; :func:`hull_outline`): every station's outline,
+  port and starboard of the hull's centreplane at ``±spacing/2``, joined station to
+  station, with end caps, keel and deck (a box hull is its box). The wet deck spans
+  between the hulls' inner sides at its underside, station by station; its
+  thickness is for display only.
 * ``world/hull/bow_seal``, ``world/hull/bag`` — the seal outlines of the log's
   ``seal_shape`` group, per scene frame: :meth:`ses_sim.log_channels.SealGeometry.points`
   of the logged ``bow_immersion`` and ``bag_contact_length`` (the function the log
@@ -75,7 +81,8 @@ import xarray as xr
 from . import waves
 from .config import Vessel, vessel_from_toml
 from .equilibrium import Equilibrium
-from .hull_geometry import hull_extent
+from .hull_geometry import hull_extent, section_table
+from .hydro.geometry import SectionTable
 from .log_channels import FINGER_POINTS, PANEL_TITLES, SCALARS, SealGeometry, hull_pose
 from .mcap_log import read_log
 
@@ -125,22 +132,94 @@ def _rotate_y(points: np.ndarray, angle_rad: np.ndarray | float) -> np.ndarray:
     return np.stack([c * x + s * z, y, -s * x + c * z], axis=-1)
 
 
-def _box(x: tuple[float, float], y: tuple[float, float], z: tuple[float, float]
-         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A box as 6 separate quads (24 vertices), so that each face shades flat.
+def _kept(rows: np.ndarray, tol: float) -> np.ndarray:
+    """Mask of the rows to draw: both ends, and every row that differs from a neighbour.
 
-    Returns vertices (24, 3) [m], outward normals (24, 3) and triangles (12, 3).
+    A row equal to both its neighbours (within ``tol``) lies on the straight piece
+    joining them and adds nothing to the picture (a box's or a wall side's stations).
     """
-    corners = np.array([[x[i], y[j], z[k]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
-    # Corner index = 4i + 2j + k; each face listed counter-clockwise seen from outside.
-    faces = [((0, 2, 3, 1), (-1, 0, 0)), ((4, 5, 7, 6), (1, 0, 0)),
-             ((0, 1, 5, 4), (0, -1, 0)), ((2, 6, 7, 3), (0, 1, 0)),
-             ((0, 4, 6, 2), (0, 0, -1)), ((1, 3, 7, 5), (0, 0, 1))]
-    vertices = np.concatenate([corners[list(q)] for q, _ in faces])
-    normals = np.repeat(np.array([n for _, n in faces], dtype=float), 4, axis=0)
-    triangles = np.array([[4 * f, 4 * f + 1, 4 * f + 2] for f in range(6)]
-                         + [[4 * f, 4 * f + 2, 4 * f + 3] for f in range(6)], dtype=np.uint32)
-    return vertices, normals, triangles
+    keep = np.ones(rows.shape[0], dtype=bool)
+    same = np.all(np.abs(np.diff(rows, axis=0)) <= tol, axis=tuple(range(1, rows.ndim)))
+    keep[1:-1] = ~(same[:-1] & same[1:])
+    return keep
+
+
+def _quad_grid(m: int, n: int) -> np.ndarray:
+    """Triangles (2 (m − 1)(n − 1), 3) of an m × n grid of vertices numbered row by row."""
+    idx = np.arange(m * n).reshape(m, n)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    return np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
+
+
+def _lofted(x: np.ndarray, z: np.ndarray, half: np.ndarray, y_centre: float = 0.0
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A closed mesh of sections symmetric about ``y = y_centre``, joined station to station.
+
+    ``half`` (n_x, n_z) is the half-breadth [m] at stations ``x`` (n_x,) and levels ``z``
+    (n_z,); each section's outline runs through ``(y_centre ± half, z)`` level by level.
+    The two sides, the bottom (level ``z[0]``), the deck (``z[-1]``) and the two end caps
+    have their own vertices, so that the creases between them shade sharp (a box is 6
+    flat quads, 24 vertices); within a face the normals are the area-weighted mean of
+    its triangles', so that a curved side shades smooth.
+
+    Returns vertices (n, 3) [m], outward unit normals (n, 3) and triangles (m, 3),
+    counter-clockwise seen from outside.
+    """
+    tol = 1e-12 * max(1.0, float(np.max(half)))
+    keep = _kept(half, tol)
+    x, half = x[keep], half[keep]
+    keep = _kept(half.T, tol)
+    z, half = z[keep], half[:, keep]
+    xx, zz = np.broadcast_arrays(x[:, None], z[None, :])
+    port = np.stack([xx, y_centre + half, zz], axis=-1)        # (n_x, n_z, 3)
+    starboard = np.stack([xx, y_centre - half, zz], axis=-1)
+    faces = [(port, (0, 1, 0)), (starboard, (0, -1, 0)),
+             (np.stack([starboard[:, 0], port[:, 0]], axis=1), (0, 0, -1)),
+             (np.stack([starboard[:, -1], port[:, -1]], axis=1), (0, 0, 1)),
+             (np.stack([starboard[0], port[0]], axis=1), (-1, 0, 0)),
+             (np.stack([starboard[-1], port[-1]], axis=1), (1, 0, 0))]
+    vertices, normals, triangles, offset = [], [], [], 0
+    for grid, outward in faces:
+        outward = np.asarray(outward, dtype=float)
+        v = grid.reshape(-1, 3)
+        t = _quad_grid(*grid.shape[:2])
+        cross = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+        if np.sum(cross @ outward) < 0.0:
+            t, cross = t[:, [0, 2, 1]], -cross
+        area = np.linalg.norm(cross, axis=1)
+        # a section that narrows to nothing (a fine end, a keel above the lowest level) gives empty triangles
+        wide = area > 1e-12 * max(1.0, float(area.max(initial=0.0)))
+        t, cross = t[wide], cross[wide]
+        n = np.zeros_like(v)
+        for k in range(3):
+            np.add.at(n, t[:, k], cross)
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        n = np.where(length > 0.0, n / np.where(length > 0.0, length, 1.0), outward)
+        vertices.append(v)
+        normals.append(n)
+        triangles.append(t + offset)
+        offset += v.shape[0]
+    return np.concatenate(vertices), np.concatenate(normals), np.concatenate(triangles).astype(np.uint32)
+
+
+def hull_outline(table: SectionTable, z_top_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The drawn outline of a side hull's sections: stations x, levels z, half-breadths (n_x, n_z) [m].
+
+    At every level of ``table`` the half-breadth is half the mean of the table's
+    breadths in the cells above and below it (the one cell at the keel and the top),
+    so that a box is its box and a curved section is drawn to within its level
+    spacing. The stations are the table's, with the end stations' sections repeated at
+    the hull's ends (the half slice the midpoint rule gives them), and the top level
+    is raised to ``z_top_m`` where the hull is lower (the top cell continued
+    wall-sided), so that the hull meets the top of the drawn wet deck.
+    """
+    half_cells = 0.5 * table.breadth_m
+    levels = np.concatenate([half_cells[:, :1], 0.5 * (half_cells[:, 1:] + half_cells[:, :-1]),
+                             half_cells[:, -1:]], axis=1)
+    x = np.concatenate([[table.x_aft_m], table.x_m, [table.x_fwd_m]])
+    z = np.array(table.z_m, dtype=float)
+    z[-1] = max(z[-1], z_top_m)
+    return x, z, np.concatenate([levels[:1], levels, levels[-1:]])
 
 
 def _posed(points: np.ndarray, heave_eq_m: float, trim_eq_rad: float) -> np.ndarray:
@@ -185,21 +264,21 @@ class SceneGeometry:
         trim_eq_rad : float
             Equilibrium trim, bow down positive [rad].
         """
-        # every hull kind is drawn as the box it fills (hull_extent)
         h, c, e = vessel.hull, vessel.cushion, hull_extent(vessel)
 
         def pose(p: np.ndarray) -> np.ndarray:
             return _posed(p, heave_eq_m, trim_eq_rad)
 
         z_top = c.wet_deck_height_m + DECK_THICKNESS_M
+        x, z, half = hull_outline(section_table(vessel), z_top)
         meshes = {}
         for name, side in (("demihull_port", 1.0), ("demihull_starboard", -1.0)):
-            y0 = side * (0.5 * h.spacing_m - 0.5 * e.beam_m)
-            y1 = side * (0.5 * h.spacing_m + 0.5 * e.beam_m)
-            v, n, t = _box((e.x_aft_m, e.x_fwd_m), tuple(sorted((y0, y1))), (-e.draft_m, z_top))
+            v, n, t = _lofted(x, z, half, side * 0.5 * h.spacing_m)
             meshes[name] = (pose(v), _rotate_y(n, trim_eq_rad), t, _HULL_RGBA)
-        half_deck = 0.5 * h.spacing_m - 0.5 * e.beam_m
-        v, n, t = _box((e.x_aft_m, e.x_fwd_m), (-half_deck, half_deck), (c.wet_deck_height_m, z_top))
+        # the deck spans between the hulls' inner sides at its underside, station by station
+        inner = 0.5 * h.spacing_m - np.array([np.interp(c.wet_deck_height_m, z, row) for row in half])
+        deck = np.repeat(np.maximum(inner, 0.0)[:, None], 2, axis=1)
+        v, n, t = _lofted(x, np.array([c.wet_deck_height_m, z_top]), deck)
         meshes["wet_deck"] = (pose(v), _rotate_y(n, trim_eq_rad), t, _DECK_RGBA)
 
         seals = SealGeometry.from_vessel(vessel)

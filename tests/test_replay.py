@@ -6,6 +6,7 @@ the recording store for the entities and values, the blueprint store for the lay
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import warnings
@@ -19,6 +20,8 @@ from ses_sim import replay, waves
 from ses_sim.log_channels import PANEL_TITLES, SCALARS, SEAL_SHAPE, SEAL_SHAPE_NAMES, SealGeometry
 from ses_sim.config import load_vessel
 from ses_sim.equilibrium import solve_equilibrium
+from ses_sim.hull_geometry import section_table
+from ses_sim.hydro import geometry as geo
 from ses_sim.mcap_log import read_log
 from ses_sim.model import assemble
 from ses_sim.run import RunOptions, simulate
@@ -202,6 +205,89 @@ def test_meshes_are_at_the_equilibrium_pose(vessel):
     tip = geometry.bow_edge
     assert tip[2] == pytest.approx(0.1 + vessel.bow_seal.edge_height_m * math.cos(0.01)
                                    - c.x_fwd_m * math.sin(0.01))
+
+
+def _enclosed_volume(vertices, triangles):
+    """Volume [m3] of a drawn mesh, checked closed and outward once its faces' shared corners are merged."""
+    merged, inverse = np.unique(np.round(vertices, 9), axis=0, return_inverse=True)
+    t = inverse.reshape(-1)[triangles]
+    t = t[(t[:, 0] != t[:, 1]) & (t[:, 1] != t[:, 2]) & (t[:, 2] != t[:, 0])]
+    geo.check_closed_mesh(merged, t, "drawn mesh")
+    p = merged[t]
+    return float(np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum()) / 6.0
+
+
+def test_a_box_hull_is_drawn_as_its_box(vessel, run_log, rrd):
+    """ses35: each side hull and the wet deck are the 6-quad box they have always been, and logged as such."""
+    geometry = replay.SceneGeometry.from_vessel(vessel)
+    h, c = vessel.hull, vessel.cushion
+    x = (h.x_aft_m, h.x_aft_m + h.length_m)
+    z_top = c.wet_deck_height_m + replay.DECK_THICKNESS_M
+    inner = 0.5 * (h.spacing_m - h.beam_m)
+    boxes = {"demihull_port": (x, (inner, inner + h.beam_m), (-h.draft_m, z_top)),
+             "demihull_starboard": (x, (-inner - h.beam_m, -inner), (-h.draft_m, z_top)),
+             "wet_deck": (x, (-inner, inner), (c.wet_deck_height_m, z_top))}
+    for name, bounds in boxes.items():
+        vertices, normals, triangles, _ = geometry.meshes[name]
+        assert vertices.shape == (24, 3) and triangles.shape == (12, 3)
+        corners = {tuple(round(float(q), 9) for q in corner) for corner in itertools.product(*bounds)}
+        assert {tuple(round(float(q), 9) for q in v) for v in vertices} == corners
+        # Flat faces: every normal is an outward unit axis.
+        centre = np.array([np.mean(b) for b in bounds])
+        np.testing.assert_allclose(np.sort(np.abs(normals), axis=1), [[0.0, 0.0, 1.0]] * 24, atol=1e-12)
+        assert np.all(np.einsum("ij,ij->i", normals, vertices - centre) > 0.0)
+        size = [b[1] - b[0] for b in bounds]
+        assert _enclosed_volume(vertices, triangles) == pytest.approx(np.prod(size), rel=1e-12)
+    # The recording holds these meshes, at the run's equilibrium pose.
+    eq = json.loads(read_log(run_log[0], groups=[SCALARS]).attrs["equilibrium"])
+    heave, trim = float(eq["heave_m"]), float(eq["trim_rad"])
+    assert heave != 0.0
+    posed = replay.SceneGeometry.from_vessel(vessel, heave, trim)
+    logged = np.array(_static(rrd, "/world/hull/demihull_port", "Mesh3D:vertex_positions"))
+    np.testing.assert_allclose(logged, posed.meshes["demihull_port"][0], atol=1e-5)
+
+
+def test_a_wigley_hull_is_drawn_in_its_own_shape():
+    """ses35w: the drawn side hulls lie on the Wigley surface, to within the table's station and level spacing."""
+    wigley = load_vessel("ses35w")
+    h, c = wigley.hull, wigley.cushion
+    table = section_table(wigley)
+    geometry = replay.SceneGeometry.from_vessel(wigley)
+    x_mid, x_fwd = h.x_aft_m + 0.5 * h.length_m, h.x_aft_m + h.length_m
+    z_top = c.wet_deck_height_m + replay.DECK_THICKNESS_M
+    for name, side in (("demihull_port", 1.0), ("demihull_starboard", -1.0)):
+        vertices, normals, triangles, _ = geometry.meshes[name]
+        x, z = vertices[:, 0], vertices[:, 2]
+        drawn = np.abs(vertices[:, 1] - side * 0.5 * h.spacing_m)     # from the hull's own centreplane
+        # The half-breadth of a vertex is a mean of the true one over the cells next to it: within the
+        # Wigley's least and greatest over half a station slice and one level cell either side of it.
+        # The form is a product of a factor in x (greatest at midship) and one rising with z.
+        x_lo = np.maximum(x - 0.5 * table.slice_m, h.x_aft_m) - x_mid
+        x_hi = np.minimum(x + 0.5 * table.slice_m, x_fwd) - x_mid
+        x_near = np.clip(0.0, x_lo, x_hi)
+        z_lo, z_hi = np.maximum(z - table.dz_m, -h.draft_m), z + table.dz_m
+
+        def true(xs, zs):
+            return geo.wigley_half_breadth(xs, zs, h.length_m, h.beam_m, h.draft_m)
+
+        far = np.where(np.abs(x_lo) > np.abs(x_hi), x_lo, x_hi)
+        assert np.all(drawn >= true(far, z_lo) - 1e-9)
+        assert np.all(drawn <= true(x_near, z_hi) + 1e-9)
+        # Its ends: fine at the bow and the stern (the box drawing was the full beam there), full at midship.
+        ends = np.isclose(np.abs(x - x_mid), 0.5 * h.length_m)
+        assert 2.0 * drawn[ends].max() < 0.1 * h.beam_m
+        assert 2.0 * drawn.max() == pytest.approx(h.beam_m, rel=1e-3)
+        assert x.min() == pytest.approx(h.x_aft_m) and x.max() == pytest.approx(x_fwd)
+        assert z.min() == pytest.approx(-h.draft_m) and z.max() == pytest.approx(z_top)
+        # A closed hull holding the Wigley's volume: (4/9) L B T below the waterline, (2/3) L B above it.
+        wigley_volume = h.length_m * h.beam_m * (4.0 / 9.0 * h.draft_m + 2.0 / 3.0 * z_top)
+        assert _enclosed_volume(vertices, triangles) == pytest.approx(wigley_volume, rel=2e-3)
+        np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0)
+    # The wet deck reaches the hulls' inner sides as they narrow towards the ends.
+    deck = geometry.meshes["wet_deck"][0]
+    at_bow = np.isclose(deck[:, 0], x_fwd)
+    assert 0.5 * h.spacing_m - 0.05 * h.beam_m < np.abs(deck[at_bow, 1]).max() <= 0.5 * h.spacing_m
+    assert np.abs(deck[:, 1]).min() == pytest.approx(0.5 * (h.spacing_m - h.beam_m), rel=1e-3)
 
 
 def test_scene_is_thinned_but_plots_keep_every_sample(run_log, vessel, tmp_path):
