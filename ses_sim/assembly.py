@@ -17,6 +17,7 @@ function itself, which is how a stale cache ran old seal code before.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import importlib.util
@@ -328,9 +329,16 @@ def generate_source(layout: Layout) -> str:
         "",
         "",
         '@njit(cache=True, error_model="numpy")',
-        textwrap.dedent(inspect.getsource(integrator.integrate_steps)),
+        _integrator_source(),
     ]
     return "\n".join(lines) + "\n"
+
+
+@functools.cache
+def _integrator_source() -> str:
+    """The text of :func:`ses_sim.integrator.integrate_steps`, read once per process (like the files'
+    hashes of :func:`source_digest`: the code this process runs is the code it imported)."""
+    return textwrap.dedent(inspect.getsource(integrator.integrate_steps))
 
 
 # --- the compile cache -------------------------------------------------------------
@@ -355,17 +363,35 @@ def source_digest(layout: Layout, text: str | None = None) -> str:
     text = generate_source(layout) if text is None else text
     h = hashlib.sha256(text.encode())
     h.update(numba.__version__.encode())
-    files = set()
-    for pkg in ("ses_sim", "ses_sim.seals"):
-        files.update(Path(importlib.import_module(pkg).__file__).parent.rglob("*.py"))
+    files = set(_package_files())
     for sub in layout.subsystems:
-        files.add(Path(inspect.getsourcefile(type(sub))))
+        files.update(_class_files(type(sub)))
         for st in sub.stages():
-            files.update(_kernel_sources(st.kernel))
+            files.update(_kernel_files(getattr(st.kernel, "py_func", st.kernel)))
     for f in sorted(files):
         h.update(str(f.name).encode())
         h.update(_file_hash(f))
     return h.hexdigest()[:20]
+
+
+# the files a digest reads, found once per process (a study's cases digest the same layout
+# again and again; the files' contents are hashed once per process anyway)
+@functools.cache
+def _package_files() -> frozenset[Path]:
+    files = set()
+    for pkg in ("ses_sim", "ses_sim.seals"):
+        files.update(Path(importlib.import_module(pkg).__file__).parent.rglob("*.py"))
+    return frozenset(files)
+
+
+@functools.cache
+def _class_files(cls: type) -> frozenset[Path]:
+    return frozenset({Path(inspect.getsourcefile(cls))})
+
+
+@functools.cache
+def _kernel_files(py) -> frozenset[Path]:
+    return frozenset(_kernel_sources(py))
 
 
 def _kernel_sources(kernel, seen: set | None = None) -> set[Path]:

@@ -19,9 +19,9 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Hashable, Sequence
 
 from .errors import SesSimError
 
@@ -58,11 +58,34 @@ def _guarded(function: Callable[[Any], Any], index: int, case: Any) -> Any:
         return CaseFailure(index, str(err))
 
 
+def _guarded_batch(function: Callable[[Any], Any], batch: list[tuple[int, Any]]) -> list[tuple[int, Any]]:
+    """The cases of one task, one after the other in this worker: (index, result) each."""
+    return [(index, _guarded(function, index, case)) for index, case in batch]
+
+
+def _tasks(order: Sequence[int], cases: Sequence[Any], affinity: Callable[[Any], Hashable] | None,
+           batch: int) -> list[list[int]]:
+    """The cases' indices in tasks: one each, or (with ``affinity``) up to ``batch`` of one key, in ``order``."""
+    if affinity is None or batch <= 1:
+        return [[i] for i in order]
+    tasks: list[list[int]] = []
+    filling: dict[Hashable, list[int]] = {}
+    for i in order:
+        key = affinity(cases[i])
+        task = filling.get(key)
+        if task is None or len(task) >= batch:
+            task = filling[key] = []
+            tasks.append(task)
+        task.append(i)
+    return tasks
+
+
 def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int | None = None,
               progress: bool = True, description: str = "cases",
               on_result: Callable[[int, Any], None] | None = None,
               warm: Callable[[], None] | None = None,
-              cost: Callable[[Any], float] | None = None, scheduler: str | None = None) -> list[Any]:
+              cost: Callable[[Any], float] | None = None, scheduler: str | None = None,
+              affinity: Callable[[Any], Hashable] | None = None) -> list[Any]:
     """``[function(case) for case in cases]``, in parallel over processes.
 
     Parameters
@@ -81,6 +104,10 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
     scheduler : run on a dask.distributed cluster instead: a scheduler address, or
         ``"local"`` for a ``LocalCluster`` of ``workers`` processes (one thread each).
         The workers load the compiled code and the fits from the on-disk caches.
+    affinity : a key of each case (e.g. its sea): cases of one key go to a worker together, a few
+        (at most 4) a task, and run there one after the other, so that what the worker keeps
+        from the first (the wave table of the sea they share) serves the others. Their results
+        come back, and ``on_result`` is called, as the task ends. None: a task per case.
 
     Returns
     -------
@@ -109,23 +136,26 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
         warm()
     try:
         order = sorted(range(len(cases)), key=lambda i: -cost(cases[i])) if cost else range(len(cases))
+        # a few cases a task where they share a key, and at least 4 tasks a worker
+        tasks = _tasks(order, cases, affinity, min(4, len(cases) // (4 * workers)))
         if scheduler is not None:
-            _run_on_dask(scheduler, workers, function, cases, order, done)
+            _run_on_dask(scheduler, workers, function, cases, tasks, done)
             return results
         if workers == 1:
-            for i, case in enumerate(cases):
-                done(i, _guarded(function, i, case))
+            for i in (range(len(cases)) if affinity is None else (i for task in tasks for i in task)):
+                done(i, _guarded(function, i, cases[i]))
             return results
         context = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods()
                                               else "spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=context,
                                  initializer=_one_thread_per_worker) as pool:
-            pending: dict[Future, int] = {pool.submit(_guarded, function, i, cases[i]): i for i in order}
+            pending = {pool.submit(_guarded_batch, function, [(i, cases[i]) for i in task]) for task in tasks}
             try:
                 while pending:
-                    finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
                     for future in finished:
-                        done(pending.pop(future), future.result())
+                        for i, result in future.result():
+                            done(i, result)
             except BaseException:
                 for future in pending:
                     future.cancel()
@@ -136,8 +166,8 @@ def run_cases(function: Callable[[Any], Any], cases: Sequence[Any], workers: int
             bar.close()
 
 
-def _run_on_dask(scheduler: str, workers: int, function, cases, order, done) -> None:
-    """The cases as dask futures, each result handed to ``done`` as it arrives."""
+def _run_on_dask(scheduler: str, workers: int, function, cases, tasks, done) -> None:
+    """The tasks as dask futures, each case's result handed to ``done`` as its task ends."""
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -148,10 +178,12 @@ def _run_on_dask(scheduler: str, workers: int, function, cases, order, done) -> 
         client = Client(scheduler)
     try:
         client.run(_one_thread_per_worker)
-        futures = {client.submit(_guarded, function, i, cases[i], pure=False): i for i in order}
+        futures = [client.submit(_guarded_batch, function, [(i, cases[i]) for i in task], pure=False)
+                   for task in tasks]
         try:
             for future in as_completed(futures):
-                done(futures[future], future.result())
+                for i, result in future.result():
+                    done(i, result)
         except BaseException:
             client.cancel(list(futures))
             raise

@@ -70,10 +70,11 @@ _FITS: dict[tuple, np.ndarray] = {}
 _AT_SPEED: dict[tuple, xr.Dataset] = {}
 
 
-def read_hull_data(vessel: Vessel) -> tuple[xr.Dataset, str]:
+def read_hull_data(vessel: Vessel, copy: bool = True) -> tuple[xr.Dataset, str]:
     """The vessel's hydro file as our data model, and its SHA-256; read once per process.
 
-    A file changed on disk (other modification time or size) is read again.
+    A file changed on disk (other modification time or size) is read again. Each caller
+    gets a copy, unless ``copy`` is false: then the process's own dataset, to be read only.
     """
     path = vessel.hydro_path()
     if path is None:
@@ -93,7 +94,7 @@ def read_hull_data(vessel: Vessel) -> tuple[xr.Dataset, str]:
                                  f"rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`") from None
         _READ[key] = (ds, hashlib.sha256(Path(path).read_bytes()).hexdigest())
     ds, digest = _READ[key]
-    return ds.copy(deep=True), digest
+    return (ds.copy(deep=True) if copy else ds), digest
 
 
 def load_hull_hydrodynamics(vessel: Vessel, equilibrium: Equilibrium) -> HullHydrodynamics:
@@ -192,6 +193,12 @@ def wave_excitation(model: CraftModel, data: xr.Dataset, sea: WaveComponents) ->
 
 
 def _pairs(da: xr.DataArray) -> np.ndarray:
+    """The (influenced, radiating) heave-pitch block of a 2-D coefficient, as ``da.sel`` would give it
+    (in ``da``'s order of the two dimensions), by position: a case reads five of them."""
+    if set(da.dims) == {"influenced_dof", "radiating_dof"} and all(da.indexes[d].is_unique for d in da.dims):
+        where = [da.indexes[d].get_indexer(list(DOFS)) for d in da.dims]
+        if all(np.all(w >= 0) for w in where):
+            return da.values[np.ix_(*where)].real
     return da.sel(influenced_dof=list(DOFS), radiating_dof=list(DOFS)).values.real
 
 

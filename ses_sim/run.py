@@ -9,10 +9,12 @@ options that returns a result object. The traces are an ``xarray.Dataset`` with 
 from __future__ import annotations
 
 import ast
+import hashlib
 import json
 import logging
 import math
 import time as _time
+from collections import OrderedDict
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -28,8 +30,8 @@ from .integrator import STATUS_FIRST_LIMIT, STATUS_NOT_FINITE, STATUS_OK
 from .log_channels import RunLogWriter, SealGeometry
 from .mcap_log import read_metadata
 from .summary import RunningStatistics
-from .waves import (CHUNK_STEP_MULTIPLE, WaveComponents, default_frequency_range, encounter_frequency,
-                    energy_share_below, irregular, sea_from_record, sea_record, wave_table)
+from .waves import (CHUNK_STEP_MULTIPLE, WaveComponents, column_coefficients, default_frequency_range,
+                    encounter_frequency, energy_share_below, irregular, sea_from_record, sea_record, wave_table)
 
 
 #: the most steps a run may take (its velocity history is 16 bytes a step)
@@ -218,6 +220,13 @@ def simulate(
     chunk_steps = min(max(1, round(min(options.chunk_s, options.duration_s) / dt / multiple)),
                       -(-n_steps // multiple)) * multiple
     chunk_rows = np.empty((chunk_steps // log_every + 1, layout.n_out))
+    # the table's coefficients of each component in each column: the same for every chunk;
+    # a run of no more than a quarter of TABLE_CACHE_BYTES keeps its chunks for the next run
+    # of the same table (a study's cases that differ only in the craft)
+    coefficients = column_coefficients(sea, layout.wave_terms, excitation)
+    table_bytes = (2 * n_steps + 1) * coefficients.shape[0] * 8
+    table_key = (_table_key(sea, speed, dt, coefficients, options.ramp_s)
+                 if sea.n_components and table_bytes <= TABLE_CACHE_BYTES // 4 else None)
     kept: list[np.ndarray] = []
     statistics = RunningStatistics(layout.channel_names, after_s=options.ramp_s)
     timings = {"setup": _time.perf_counter() - t0, "waves": 0.0, "integration": 0.0, "logging": 0.0}
@@ -241,8 +250,8 @@ def simulate(
         while n_done < n_steps and status == STATUS_OK:
             n_last = min(n_done + chunk_steps, n_steps)
             t_start = _time.perf_counter()
-            waves = wave_table(sea, speed, dt, n_last - n_done, layout.wave_terms, excitation, options.ramp_s,
-                               first_step=n_done).columns
+            waves = _wave_chunk(table_key, sea, speed, dt, n_done, n_last - n_done, layout.wave_terms, excitation,
+                                options.ramp_s, coefficients)
             t_waves = _time.perf_counter()
             status, steps, logged = integrate_steps(
                 y, n_done, n_last, dt, waves, kernel_half, velocity, radiation_ss, model.params,
@@ -301,6 +310,48 @@ def simulate(
         result_status, message = COMPLETED, f"completed {n_done * dt:g} s"
     return RunResult(result_status, message, traces, statistics, equilibrium, sea, options,
                      None if log_path is None else Path(log_path), n_done * dt, timings)
+
+
+#: wave-table chunks made in this process, by the table's inputs (:func:`_table_key`), the chunk's
+#: first step and its steps: the cases of a study that share a sea (and the craft's wave terms
+#: and excitation) integrate one table, made once (the same numbers: the same inputs)
+_TABLES: OrderedDict[tuple, np.ndarray] = OrderedDict()
+#: the most bytes of wave table kept, the least recently used out first; a run whose whole table
+#: is larger than a quarter of this keeps none (a long run stays bounded by its chunk)
+TABLE_CACHE_BYTES = 64 * 2**20
+
+
+def _table_key(sea: WaveComponents, speed_m_s: float, dt_s: float, coefficients: np.ndarray,
+               ramp_s: float) -> bytes:
+    """Hash of everything a run's wave table is made of (the components, the columns'
+    coefficients: the terms and the excitation, the speed, the step and the ramp)."""
+    h = hashlib.blake2b(digest_size=20)
+    for a in (sea.omega, sea.amplitude, sea.phase, sea.wavenumber, coefficients):
+        a = np.ascontiguousarray(a)
+        h.update(repr((a.dtype.str, a.shape)).encode())
+        h.update(a.tobytes())
+    h.update(repr((float(speed_m_s), float(dt_s), float(ramp_s))).encode())
+    return h.digest()
+
+
+def _wave_chunk(key: bytes | None, sea: WaveComponents, speed_m_s: float, dt_s: float, first_step: int,
+                n_steps: int, terms, excitation: np.ndarray | None, ramp_s: float,
+                coefficients: np.ndarray) -> np.ndarray:
+    """The columns of :func:`ses_sim.waves.wave_table` for one chunk of a run, kept by ``key`` (None: not kept).
+
+    The integration only reads them: a kept chunk is handed out as it is.
+    """
+    if key is not None and (key, first_step, n_steps) in _TABLES:
+        _TABLES.move_to_end((key, first_step, n_steps))
+        return _TABLES[key, first_step, n_steps]
+    columns = wave_table(sea, speed_m_s, dt_s, n_steps, terms, excitation, ramp_s, first_step=first_step,
+                         coefficients=coefficients).columns
+    if key is not None:
+        _TABLES[key, first_step, n_steps] = columns
+        kept = sum(a.nbytes for a in _TABLES.values())
+        while kept > TABLE_CACHE_BYTES:
+            kept -= _TABLES.popitem(last=False)[1].nbytes
+    return columns
 
 
 def run_metadata(vessel: Vessel, sea: WaveComponents, options: RunOptions, equilibrium: Equilibrium,
@@ -429,7 +480,7 @@ def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, 
     if hydro is not None:
         caps.append(float(hydro.data.omega.max()))
     elif vessel.hydro.enabled and vessel.hydro_path() is not None and vessel.hydro_path().is_file():
-        caps.append(float(read_hull_data(vessel)[0].omega.max()))
+        caps.append(float(read_hull_data(vessel, copy=False)[0].omega.max()))
     share = energy_share_below(spectrum, hs_m, tp_s, gamma, min(caps))
     if share < MIN_ENERGY_SHARE and not accept_cut:
         raise ConfigError(

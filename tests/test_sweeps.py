@@ -267,3 +267,41 @@ def test_study_files_that_would_fail_every_case_are_refused_at_once(tmp_path, ch
 
     with pytest.raises(ConfigError, match=needle):
         load_study(_study_file(tmp_path, SMALL_STUDY.replace(*change)))
+
+
+def _square(x):
+    return x * x
+
+
+def test_cases_of_one_key_run_together_and_every_result_comes_back_in_its_place():
+    from ses_sim.cases import _tasks, run_cases
+
+    # up to 2 a task, of one key, in order: a task fills until it is full, then the key opens another
+    assert _tasks(range(7), list("aabacbb"), lambda c: c, 2) == [[0, 1], [2, 5], [3], [4], [6]]
+    assert _tasks(range(3), list("aaa"), None, 4) == [[0], [1], [2]]
+    cases = list(range(40))
+    for workers in (1, 2):
+        assert run_cases(_square, cases, workers=workers, progress=False, affinity=lambda c: c % 3) == [
+            c * c for c in cases]
+
+
+def test_a_run_whose_wave_table_comes_from_the_cache_is_the_same_to_the_last_bit(monkeypatch):
+    """Cases that share a sea (and the craft's wave terms) share its wave table, made once in a worker."""
+    from ses_sim import run as run_module
+    from ses_sim.config import load_vessel, with_value
+    from ses_sim.run import RunOptions, head_sea, simulate
+
+    vessel = with_value(load_vessel("ses35"), "hydro.draft_tolerance_m", 0.05, "test")
+    other = with_value(vessel, "stern_seal.c_d", 0.8, "test")
+    options = RunOptions(duration_s=20.0, log_rate_hz=20.0, ramp_s=5.0, progress=False)
+    sea = head_sea(vessel, "jonswap", options, hs_m=0.4, seed=3)
+    run_module._TABLES.clear()
+    simulate(other, sea, options)  # makes the table: another craft, the same sea and wave terms
+    kept = dict(run_module._TABLES)
+    assert kept
+    cached = simulate(vessel, sea, options)
+    assert all(run_module._TABLES[k] is kept[k] for k in kept)  # read, not made again
+    monkeypatch.setattr(run_module, "TABLE_CACHE_BYTES", 0)  # nothing kept: the table made afresh
+    fresh = simulate(vessel, sea, options)
+    assert cached.status == fresh.status == "completed"
+    assert np.array_equal(cached.traces.to_array().values, fresh.traces.to_array().values)

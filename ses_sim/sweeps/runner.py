@@ -22,7 +22,7 @@ import numpy as np
 
 from ..cases import CaseFailure, run_cases
 from ..errors import ConfigError, SesSimError
-from .study import Study, StudyCase, resolve, study_cases
+from .study import Study, StudyCase, base_vessel, resolve, study_cases
 
 LOG = logging.getLogger(__name__)
 
@@ -37,7 +37,7 @@ def simulate_case(study: Study, case: StudyCase, log_dir: str | None = None) -> 
     from ..run import COMPLETED, RunOptions, head_sea, simulate
 
     t0 = time.perf_counter()
-    vessel, sea_spec, run = resolve(study, case.value_dict())
+    vessel, sea_spec, run = resolve(study, case.value_dict(), _base_vessel(study))
     options = RunOptions(duration_s=run.duration_s, dt_s=run.dt_s, log_rate_hz=run.log_rate_hz, ramp_s=run.ramp_s,
                          progress=False)
     sea = head_sea(vessel, sea_spec.kind, options, height_m=sea_spec.height_m, period_s=sea_spec.period_s,
@@ -76,6 +76,18 @@ def simulate_case(study: Study, case: StudyCase, log_dir: str | None = None) -> 
     return row
 
 
+#: the base vessels of the studies this process ran cases of (the study's vessel file and overrides,
+#: read once per worker and study rather than once per case)
+_BASE_VESSELS: dict[str, object] = {}
+
+
+def _base_vessel(study: Study):
+    key = study.model_dump_json(include={"vessel", "overrides", "source_path"})
+    if key not in _BASE_VESSELS:
+        _BASE_VESSELS[key] = base_vessel(study)
+    return _BASE_VESSELS[key]
+
+
 def _statistic(kind: str, x: np.ndarray, fs: float, first_harmonic: float | None, iso2631) -> float:
     if kind == "mean":
         return float(np.mean(x))
@@ -112,8 +124,9 @@ def store_rows(store: Path) -> dict[str, dict]:
         return rows
     for f in sorted(folder.glob("*.parquet")):
         try:
-            for row in pq.read_table(f).to_pylist():
-                rows[row["key"]] = row
+            with pq.ParquetFile(f) as file:  # the file alone: lighter than read_table's dataset
+                for row in file.read().to_pylist():
+                    rows[row["key"]] = row
         except Exception as err:  # a file that is not a complete Parquet table: its case runs again
             LOG.warning("%s is not readable (%s): its case will run again", f, err)
     return rows
@@ -206,8 +219,11 @@ def run_study(study: Study, store: str | Path, workers: int | None = None, sched
     # the longest runs first, where the duration is a parameter (else the cases cost alike)
     varied = "run.duration_s" in names and model is None
     cost = (lambda c: c.value_dict()["run.duration_s"]) if varied else None
+    # cases of one sea (and run and speed) run together in a worker: its wave table is made once
+    shared = [i for i, p in enumerate(study.parameters) if p.path.startswith(("sea.", "run.", "operation."))]
+    affinity = (lambda c: tuple(c.values[i] for i in shared)) if model is None else None
     run_cases(function, todo, workers=workers, progress=progress, description=study.name, on_result=stored,
-              scheduler=scheduler, cost=cost, warm=warm)
+              scheduler=scheduler, cost=cost, warm=warm, affinity=affinity)
     return study_table(study, store, cases)
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from scipy import integrate
 
 from ..hydro.encounter import encounter_frequency as _encounter_frequency
-from .spectra import _range_of, spectrum_function
+from .spectra import _lower_of, _range_of, spectrum_function
 
 G_STANDARD = 9.81
 """Default gravitational acceleration [m/s²]."""
@@ -304,9 +304,9 @@ def irregular(spectrum: str, hs_m: float, tp_s: float, gamma: float = 3.3, seed:
     hs_shape = hs_m if hs_m > 0.0 else 1.0
     s_of_w, kind = spectrum_function(spectrum, hs_shape, tp_s, gamma)
     wp = 2.0 * math.pi / tp_s
-    lo_default, hi_default = _range_of(spectrum, hs_shape, tp_s, gamma)
-    w_lo = lo_default if omega_min is None else float(omega_min)
-    w_hi = hi_default if omega_max is None else float(omega_max)
+    # the upper default costs its quadratures of m2: only when no upper limit is given
+    w_lo = _lower_of(spectrum, hs_shape, tp_s, gamma) if omega_min is None else float(omega_min)
+    w_hi = _range_of(spectrum, hs_shape, tp_s, gamma)[1] if omega_max is None else float(omega_max)
     if not 0.0 < w_lo < w_hi:
         raise ValueError("need 0 < omega_min < omega_max")
 

@@ -193,14 +193,27 @@ def _range_of(spectrum: str, hs_m: float, tp_s: float, gamma: float) -> tuple[fl
     return _default_range(s_of_w, 2.0 * math.pi / tp_s)
 
 
+@functools.lru_cache(maxsize=1024)  # one root of S: ~2 ms, where the whole range's quadratures cost ~50 ms
+def _lower_of(spectrum: str, hs_m: float, tp_s: float, gamma: float) -> float:
+    """The lower limit of :func:`_range_of` alone (the same number: the same root finding), for a
+    sea whose upper limit is given (a run's: :func:`ses_sim.run.irregular_head_sea`)."""
+    s_of_w, _ = spectrum_function(spectrum, hs_m, tp_s, gamma)
+    return _lower_limit(s_of_w, 2.0 * math.pi / tp_s)
+
+
+def _lower_limit(s_of_w, wp: float) -> float:
+    """Where ``S`` has fallen to SPECTRUM_CUTOFF_FRACTION of S(ω_p) below the peak [rad/s]."""
+    target = SPECTRUM_CUTOFF_FRACTION * float(s_of_w(wp))
+    return optimize.brentq(lambda w: float(s_of_w(w)) - target, 0.2 * wp, wp, xtol=1e-12 * wp)
+
+
 def _default_range(s_of_w, wp: float) -> tuple[float, float]:
     """Default (ω_min, ω_max) [rad/s], see SPECTRUM_CUTOFF_FRACTION and M2_TAIL_FRACTION.
 
     The upper limit is set by m2, not by S/S_p: cutting where S = 1e-3 S(ω_p)
     (≈ 4 ω_p for JONSWAP γ = 3.3) drops ~6 % of m2 and makes Tz 3 % long.
     """
-    target = SPECTRUM_CUTOFF_FRACTION * float(s_of_w(wp))
-    lo = optimize.brentq(lambda w: float(s_of_w(w)) - target, 0.2 * wp, wp, xtol=1e-12 * wp)
+    lo = _lower_limit(s_of_w, wp)
 
     def m2_above(w: float) -> float:
         return integrate.quad(lambda v: v * v * float(s_of_w(v)), w, np.inf,

@@ -256,7 +256,8 @@ def column_coefficients(components: WaveComponents, terms, excitation: np.ndarra
 
 
 def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_steps: int,
-               terms, excitation: np.ndarray | None, ramp_s: float, first_step: int = 0) -> WaveTable:
+               terms, excitation: np.ndarray | None, ramp_s: float, first_step: int = 0,
+               coefficients: np.ndarray | None = None) -> WaveTable:
     """Precompute the wave terms of a run, or of a chunk of it, on the RK4 half-step grid.
 
     Parameters
@@ -282,6 +283,9 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
         ``e^{+iωt}``, referenced at x = 0; None gives zero forces.
     ramp_s : float
         Ramp duration [s]; 0 for none.
+    coefficients : np.ndarray, optional
+        ``column_coefficients(components, terms, excitation)`` if already made (the chunks
+        of a run share them); else made here.
 
     Returns
     -------
@@ -305,7 +309,7 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
     h = 0.5 * dt_s
     n_time = 2 * n_steps + 1
     time = np.arange(2 * first_step, 2 * first_step + n_time) * h
-    coef = column_coefficients(components, terms, excitation)
+    coef = column_coefficients(components, terms, excitation) if coefficients is None else coefficients
     columns = np.zeros((n_time, coef.shape[0]))
     if components.n_components:
         omega_e = encounter_frequency(components, speed_m_s)
