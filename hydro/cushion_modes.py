@@ -1,0 +1,1208 @@
+"""Generalized modes of the water surface inside air cushions, solved with Capytaine.
+
+The first step of the cushion free-surface interaction (docs/model.md, Subsystems; the
+seeds' central theme): an air-cushion supported barge at zero speed, in the frequency
+domain only. The model is that of Pinkster et al. (1998), "The behaviour of large air
+cushion supported structures in waves", 2nd Int. Conf. on Hydroelasticity in Marine
+Technology, Fukuoka (their §§2-4, the "direct solution"), with the inner water surface
+represented by a few generalized modes instead of one degree of freedom per panel (a
+Fourier basis, after Lee & Newman 2000; one DOF per panel is available too).
+
+Geometry (:class:`AcssBarge`, :func:`barge_mesh`)
+-------------------------------------------------
+A rectangular box open at the bottom: side walls and end walls of finite thickness down
+to the draft, a deck closing the cushion, and (for the two-cushion variant) a midship
+bulkhead. The Capytaine body surface is the walls' wetted surface (outer faces, wall
+bottoms, and the inner faces from the draft up to the inner water level) joined with a
+*lid* mesh, panels at the mean inner water level ``z = -h`` covering each cushion,
+normals down into the water. The lid is part of the body surface (``FloatingBody.mesh``),
+not Capytaine's irregular-frequency ``lid_mesh``: Capytaine defines DOFs on the hull mesh
+only, and leaves the ``lid_mesh`` motionless.
+
+Degrees of freedom
+------------------
+- Rigid ``Heave``, ``Roll``, ``Pitch`` (optionally ``Surge`` and ``Sway``) about the
+  rotation centre (default: the centre of gravity, see :func:`solve_cushion_modes`),
+  given to Capytaine as ``DofOnSubmesh`` on the wall faces only: the rigid motion does
+  not move the lid (Pinkster's "normal velocity on all cushion panels equal to zero").
+- Lid modes: the upward displacement ``w(x, y) = sum_k xi_k f_k(x, y)`` of the water
+  surface in each cushion, given as a ``(nb_faces, 3)`` array ``(0, 0, f_k)`` on that
+  cushion's lid panels and zero elsewhere (Capytaine's generalized DOFs). Bases: the
+  piston ``f = 1`` plus ``cos(m pi (x - x0)/l_x) cos(n pi (y - y0)/l_y)`` for
+  ``0 <= m <= n_x``, ``0 <= n <= n_y`` (``basis="fourier"``), or one DOF per lid panel
+  (``basis="panels"``). The shapes are evaluated at the panel centres (what the BEM
+  sees), so on a uniform lid grid every cosine mode changes no volume and the modes are
+  orthogonal (DCT-II).
+
+Equations (SI; ``e^{+i omega t}`` like the rest of ``hydro``)
+-------------------------------------------------------------
+``[-omega^2 (M + A(omega)) + i omega B(omega) + C] q = F(omega)`` per unit wave amplitude,
+``q = (rigid DOFs, lid modes)``, with ``A``, ``B``, ``F`` from one coupled Capytaine solve
+and ``C = C_hs + C_air``:
+
+- ``M``: the barge's rigid-body mass (``m = rho (V_walls + sum_c A_c h)``, from the
+  equilibrium; ``I = m (k^2 + (z_G - z_R)^2)`` about the rotation centre; the surge-pitch
+  and sway-roll couplings ``+-m (z_G - z_R)``); zero for the lid modes (massless).
+- ``C_hs``: the lid modes ``rho g int f_i f_j dS`` (per cushion); the rigid body the walls'
+  own waterplane (``rho g A_W``, ``rho g int x^2 dA_W``, ...) and, for roll and pitch,
+  ``rho g V_W z_BW + rho g sum_c A_c h (-h/2) - m g z_G`` (the air-supported weight acts at
+  the centroid of the water it displaces, without a waterplane inertia of its own: the
+  inner surface stays level). This is the second variation of the potential energy of
+  body, water and trapped air; the terms coupling a rotation with a mode's slope at the
+  walls cancel between water and air. It reproduces Pinkster et al.'s Table I: GM_T
+  0.11 m, GM_L 1.32 m (and 5.95 m for two cushions, with the air springs below).
+- ``C_air``: the adiabatic air spring ``kappa (p_a + p_c0) / V_c * v_c v_c^T`` of each
+  cushion c, ``v_c = dV_c/dq`` its air-volume change per unit DOF: ``A_c`` for heave,
+  ``int y dA`` for roll, ``-int x dA`` for pitch, ``-int f_k dA`` for its lid modes.
+  The cushion pressure is ``p_c = -kappa (p_a + p_c0) / V_c * v_c . q`` (Pinkster eq. 1).
+
+Results
+-------
+:func:`solve_cushion_modes` returns the coefficients and the matrices as one
+``xarray.Dataset`` (dims ``omega``, ``influenced_dof``, ``radiating_dof``,
+``wave_direction``, ``cushion``, ``mode``, ``lid_panel``), cached like the hull BEM
+(:mod:`ses_sim.hydro.cache`); :func:`natural_frequencies` the coupled natural
+frequencies (the undamped eigenproblem made consistent with ``A(omega)``);
+:func:`response` the motion, mode and cushion-pressure RAOs in head and beam waves,
+free or captive; :func:`select_modes` fewer modes and :func:`without_modes` none (a rigid
+inner surface: the "reduction"), both exact subsets of one solve.
+
+Accuracy (``benchmarks/results/bench_cushion_modes.md``): on lids from 0.19 m to 0.04 m
+panels the one-cushion heave, roll and pitch frequencies converge to about 5.06, 3.03 and
+4.34 rad/s (Table I: 5.00, 2.96, 4.33), the two-cushion pitch to about 5.02 (4.97). A
+piston and cosines up to the 8th order along x and the 2nd across are converged to 0.1 %.
+Table I's roll frequency is that of roll about the centre of gravity with sway held;
+with sway free, roll couples with it and rises to about 3.45 rad/s. The rigid inner
+surface puts heave near 93 rad/s.
+
+Out of scope here
+-----------------
+The time-domain subsystem (kernels, state space, the plenum coupling in the time loop),
+the built-in ``acss-barge`` vessel TOML, and the SES pressure-patch model (Söding,
+Doctors) for full-scale craft, where a Capytaine lid at cushion frequencies is not
+feasible. The acoustic ("cobblestone") modes of the air are not represented: the
+cushion pressure is uniform.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import time
+from dataclasses import asdict, dataclass, replace
+from typing import Literal, Sequence
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+import xarray as xr
+import capytaine as cpt
+from capytaine.bem.airy_waves import froude_krylov_force
+from capytaine.bodies.dofs import DofOnSubmesh
+from capytaine.meshes.abstract_meshes import AbstractMesh
+from capytaine.tools.block_circulant_matrices import NestedBlockCirculantMatrix
+from scipy.interpolate import CubicSpline
+from threadpoolctl import threadpool_limits
+from tqdm.auto import tqdm
+
+from .cache import CacheSpec, bem_cache_key, cache_dir, load_cached, store_cached
+from .mesh import resolution_report, resolved_omega_max
+
+LOG = logging.getLogger(__name__)
+
+#: Capytaine wave directions: head seas (towards -x) and beam seas (towards +y).
+HEAD_SEAS = np.pi
+BEAM_SEAS = np.pi / 2
+#: Rigid DOFs solved by default; ``Surge`` and ``Sway`` may be added.
+RIGID_DOFS: tuple[str, ...] = ("Heave", "Roll", "Pitch")
+ALL_RIGID_DOFS: tuple[str, ...] = ("Surge", "Sway", "Heave", "Roll", "Pitch")
+#: Part of every cache key of this module (bump when the problems solved change).
+CACHE_FORMAT = "ses-sim-cushion-modes-1"
+Basis = Literal["fourier", "panels"]
+_TOL = 1e-9
+
+
+# --------------------------------------------------------------------------- the barge
+@dataclass(frozen=True)
+class AcssBarge:
+    """An air-cushion supported barge: a rectangular box open at the bottom.
+
+    Every length in m, in the body frame (x forward, y to port, z up, origin on the
+    outer calm waterline at midship).
+
+    Parameters
+    ----------
+    length_m, beam_m : float
+        Outer length and beam [m].
+    draft_m : float
+        Depth of the wall bottoms below the outer waterline [m].
+    side_wall_m, end_wall_m : float
+        Thickness of the side walls (along y) and the end walls (along x) [m].
+    inner_level_m : float
+        Depth of the mean inner water level below the outer waterline [m]; the mean
+        cushion pressure is ``rho g inner_level_m``.
+    air_height_m : float
+        Mean air height between the inner water surface and the deck [m]; sets the
+        cushion volume ``V_c = A_c air_height_m``.
+    n_cushions : {1, 2}
+        One cushion, or two separated by a midship bulkhead.
+    bulkhead_m : float
+        Thickness of the midship bulkhead (two cushions only) [m]; it reaches the draft.
+    kg_m : float
+        Height of the centre of gravity above the wall bottoms [m].
+    kxx_m, kyy_m : float
+        Roll and pitch radii of gyration about the centre of gravity [m].
+    rho, g : float
+        Water density [kg/m^3] and gravity [m/s^2].
+    p_atm_pa : float
+        Ambient pressure [Pa].
+    kappa : float
+        Polytropic exponent of the cushion air (1.4: adiabatic).
+    """
+
+    length_m: float = 2.50
+    beam_m: float = 0.78
+    draft_m: float = 0.15
+    side_wall_m: float = 0.06
+    end_wall_m: float = 0.02
+    inner_level_m: float = 0.05
+    air_height_m: float = 0.18
+    n_cushions: int = 1
+    bulkhead_m: float = 0.02
+    kg_m: float = 0.30
+    kxx_m: float = 0.223
+    kyy_m: float = 0.751
+    rho: float = 1000.0
+    g: float = 9.81
+    p_atm_pa: float = 101325.0
+    kappa: float = 1.4
+
+    def __post_init__(self) -> None:
+        for name in ("length_m", "beam_m", "draft_m", "side_wall_m", "end_wall_m",
+                     "inner_level_m", "air_height_m", "kxx_m", "kyy_m", "rho", "g",
+                     "p_atm_pa", "kappa"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"AcssBarge.{name} must be a positive finite number, got {value!r}")
+        if self.n_cushions not in (1, 2):
+            raise ValueError(f"AcssBarge.n_cushions must be 1 or 2, got {self.n_cushions!r}")
+        if not self.inner_level_m < self.draft_m:
+            raise ValueError(f"inner_level_m={self.inner_level_m} must be above the draft "
+                             f"{self.draft_m} m, or the cushion air leaks under the walls")
+        if 2 * self.side_wall_m >= self.beam_m or 2 * self.end_wall_m >= self.length_m:
+            raise ValueError("the walls leave no cushion inside the barge")
+        if self.n_cushions == 2 and not 0 < self.bulkhead_m < self.length_m - 2 * self.end_wall_m:
+            raise ValueError(f"bulkhead_m={self.bulkhead_m} must be positive and leave room "
+                             "for both cushions")
+
+    @classmethod
+    def pinkster_1998(cls, n_cushions: int = 1, **changes) -> "AcssBarge":
+        """The free-floating model of Pinkster et al. (1998), §5.4 and Table I.
+
+        Parameters
+        ----------
+        n_cushions : {1, 2}
+            The one- or two-cushion arrangement.
+        **changes
+            Fields to override (e.g. ``air_height_m=0.20``).
+
+        Returns
+        -------
+        AcssBarge
+
+        Notes
+        -----
+        From the paper: 2.50 m x 0.78 m, draft 0.15 m, side walls 0.06 m and end walls
+        0.02 m thick, deck 0.15 m above the still waterline, inner water level 0.05 m below
+        it, air height 0.18 m (as stated; the deck 0.15 m above the waterline and the water
+        0.05 m below it would give 0.20 m, so the deck plate is taken as 0.02 m thick, like
+        the walls of their captive model), KG 0.30 m, k_xx 0.223 m, k_yy 0.751 m (Table I).
+        Not given for this model, chosen here: the bulkhead's thickness, 0.02 m (the end
+        walls' and the captive model's), down to the draft; fresh water (rho = 1000 kg/m^3;
+        the Delft towing tank); p_a = 101 325 Pa; kappa = 1.4 (their eq. 1, adiabatic). The
+        mass follows from the equilibrium (0.130 m^3 displaced, 62 % of it by the air).
+        """
+        return replace(cls(n_cushions=n_cushions), **changes)
+
+    # ---- derived geometry
+    @property
+    def inner_half_length_m(self) -> float:
+        """Half the inner length between the end walls, ``a`` [m]."""
+        return self.length_m / 2 - self.end_wall_m
+
+    @property
+    def inner_half_beam_m(self) -> float:
+        """Half the inner beam between the side walls, ``b`` [m]."""
+        return self.beam_m / 2 - self.side_wall_m
+
+    @property
+    def cushion_names(self) -> tuple[str, ...]:
+        """``("cushion",)``, or ``("aft", "fore")`` for two cushions."""
+        return ("cushion",) if self.n_cushions == 1 else ("aft", "fore")
+
+    def cushion_plans(self) -> list[tuple[float, float, float, float]]:
+        """Plan rectangle ``(x0, x1, y0, y1)`` [m] of each cushion, in :attr:`cushion_names` order."""
+        a, b = self.inner_half_length_m, self.inner_half_beam_m
+        if self.n_cushions == 1:
+            return [(-a, a, -b, b)]
+        t = self.bulkhead_m / 2
+        return [(-a, -t, -b, b), (t, a, -b, b)]
+
+    def wall_plans(self) -> list[tuple[float, float, float, float]]:
+        """Plan rectangles ``(x0, x1, y0, y1)`` [m] of the walls (their waterplane), not overlapping."""
+        L2, B2 = self.length_m / 2, self.beam_m / 2
+        a, b = self.inner_half_length_m, self.inner_half_beam_m
+        walls = [(-L2, L2, -B2, -b), (-L2, L2, b, B2), (-L2, -a, -b, b), (a, L2, -b, b)]
+        if self.n_cushions == 2:
+            walls.append((-self.bulkhead_m / 2, self.bulkhead_m / 2, -b, b))
+        return walls
+
+    @property
+    def cushion_pressure_pa(self) -> float:
+        """Mean cushion (excess) pressure ``rho g h`` [Pa]."""
+        return self.rho * self.g * self.inner_level_m
+
+    @property
+    def z_g_m(self) -> float:
+        """Height of the centre of gravity above the outer waterline [m]."""
+        return self.kg_m - self.draft_m
+
+
+def _rect_moments(rects) -> dict[str, float]:
+    """Exact area and first and second moments of non-overlapping plan rectangles [m^k]."""
+    out = dict(area=0.0, x=0.0, y=0.0, xx=0.0, yy=0.0, xy=0.0)
+    for x0, x1, y0, y1 in rects:
+        dx, dy = x1 - x0, y1 - y0
+        ix, iy = (x1**2 - x0**2) / 2, (y1**2 - y0**2) / 2
+        out["area"] += dx * dy
+        out["x"] += ix * dy
+        out["y"] += iy * dx
+        out["xx"] += (x1**3 - x0**3) / 3 * dy
+        out["yy"] += (y1**3 - y0**3) / 3 * dx
+        out["xy"] += ix * iy
+    return out
+
+
+def barge_particulars(barge: AcssBarge) -> dict[str, float]:
+    """Displacement, mass, air share and metacentric heights of the barge at rest.
+
+    Parameters
+    ----------
+    barge : AcssBarge
+
+    Returns
+    -------
+    dict
+        ``wall_volume_m3``, ``cushion_area_m2`` (all cushions), ``displacement_m3``,
+        ``mass_kg``, ``air_share`` (of the displacement), ``cushion_pressure_pa``,
+        ``gm_t_m`` and ``gm_l_m`` (static: with the inner water free, i.e. level, and
+        the cushion air at its volume; the air spring of a pitched two-cushion barge
+        included), ``c44_nm_rad`` and ``c55_nm_rad`` (the rigid-body part of
+        :func:`rigid_stiffness`).
+    """
+    walls = _rect_moments(barge.wall_plans())
+    a_c = sum(_rect_moments([p])["area"] for p in barge.cushion_plans())
+    v_w = walls["area"] * barge.draft_m
+    v_air = a_c * barge.inner_level_m
+    disp = v_w + v_air
+    mass = barge_mass(barge)
+    c = rigid_stiffness(barge, ("Heave", "Roll", "Pitch"), rotation_center_z_m=barge.z_g_m)
+    # Static pitch stiffness of the cushions: air spring in series with the water column.
+    k_air_pitch = 0.0
+    for plan in barge.cushion_plans():
+        m = _rect_moments([plan])
+        k = barge.kappa * (barge.p_atm_pa + barge.cushion_pressure_pa) / (m["area"] * barge.air_height_m)
+        k_series = 1.0 / (m["area"] / (barge.rho * barge.g) + 1.0 / k)
+        k_air_pitch += k_series * m["x"] ** 2
+    w = mass * barge.g
+    return dict(wall_volume_m3=v_w, cushion_area_m2=a_c, displacement_m3=disp, mass_kg=mass,
+                air_share=v_air / disp, cushion_pressure_pa=barge.cushion_pressure_pa,
+                gm_t_m=c[1, 1] / w, gm_l_m=(c[2, 2] + k_air_pitch) / w,
+                c44_nm_rad=c[1, 1], c55_nm_rad=c[2, 2])
+
+
+def rigid_mass(barge: AcssBarge, dofs: Sequence[str], rotation_center_z_m: float) -> np.ndarray:
+    """Rigid-body mass matrix about ``(0, 0, rotation_center_z_m)`` [kg, kg m, kg m^2].
+
+    Parameters
+    ----------
+    barge : AcssBarge
+    dofs : sequence of str
+        Rigid DOF names among ``Surge, Sway, Heave, Roll, Pitch``.
+    rotation_center_z_m : float
+        Height of the rotation centre above the outer waterline [m].
+
+    Returns
+    -------
+    (n, n) ndarray
+    """
+    m = barge_mass(barge)
+    dz = barge.z_g_m - rotation_center_z_m
+    full = {("Surge", "Surge"): m, ("Sway", "Sway"): m, ("Heave", "Heave"): m,
+            ("Roll", "Roll"): m * (barge.kxx_m**2 + dz**2),
+            ("Pitch", "Pitch"): m * (barge.kyy_m**2 + dz**2),
+            # A rotation about +y moves the CG by +dz along x; about +x, by -dz along y.
+            ("Surge", "Pitch"): m * dz, ("Pitch", "Surge"): m * dz,
+            ("Sway", "Roll"): -m * dz, ("Roll", "Sway"): -m * dz}
+    return np.array([[full.get((i, j), 0.0) for j in dofs] for i in dofs])
+
+
+def barge_mass(barge: AcssBarge) -> float:
+    """The barge's mass from its equilibrium, ``rho (V_walls + sum_c A_c h)`` [kg]."""
+    v_w = _rect_moments(barge.wall_plans())["area"] * barge.draft_m
+    a_c = sum(_rect_moments([p])["area"] for p in barge.cushion_plans())
+    return barge.rho * (v_w + a_c * barge.inner_level_m)
+
+
+def rigid_stiffness(barge: AcssBarge, dofs: Sequence[str], rotation_center_z_m: float) -> np.ndarray:
+    """Hydrostatic and gravity stiffness of the rigid DOFs, the air spring excluded.
+
+    The walls' waterplane and buoyancy, the weight, and the mean cushion pressure's
+    effect on a rotated barge (module docstring): the air-borne weight ``rho g A_c h``
+    acts at the centroid ``z = -h/2`` of the water the cushion displaces, and the inner
+    surface, staying level, adds no waterplane inertia. So for roll and pitch about
+    ``(0, 0, z_R)``::
+
+        C = rho g int_W x^2 dA + rho g V_W (z_BW - z_R) + rho g A_c h (-h/2 - z_R)
+            - m g (z_G - z_R)
+
+    (``y^2`` for roll), the second variation of the potential energy of the barge, the
+    water and the trapped air at constant air mass. With ``m = rho (V_W + A_c h)`` the
+    ``z_R`` terms cancel.
+
+    Parameters
+    ----------
+    barge : AcssBarge
+    dofs : sequence of str
+        Rigid DOF names among ``Surge, Sway, Heave, Roll, Pitch``.
+    rotation_center_z_m : float
+        Height of the rotation centre above the outer waterline [m]. The result does not
+        depend on it (the barge is in equilibrium), but it is written out term by term.
+
+    Returns
+    -------
+    (n, n) ndarray
+        [N/m, N/rad, N m/rad]; zero for surge and sway.
+    """
+    rg = barge.rho * barge.g
+    w = _rect_moments(barge.wall_plans())
+    t, h, z_r = barge.draft_m, barge.inner_level_m, rotation_center_z_m
+    v_w = w["area"] * t
+    a_c = sum(_rect_moments([p])["area"] for p in barge.cushion_plans())
+    mass = barge_mass(barge)
+    rot = (rg * v_w * (-t / 2 - z_r) + rg * a_c * h * (-h / 2 - z_r)
+           - mass * barge.g * (barge.z_g_m - z_r))
+    full = {("Heave", "Heave"): rg * w["area"],
+            ("Heave", "Roll"): rg * w["y"], ("Roll", "Heave"): rg * w["y"],
+            ("Heave", "Pitch"): -rg * w["x"], ("Pitch", "Heave"): -rg * w["x"],
+            ("Roll", "Roll"): rg * w["yy"] + rot, ("Pitch", "Pitch"): rg * w["xx"] + rot,
+            ("Roll", "Pitch"): -rg * w["xy"], ("Pitch", "Roll"): -rg * w["xy"]}
+    return np.array([[full.get((i, j), 0.0) for j in dofs] for i in dofs])
+
+
+# --------------------------------------------------------------------------- the mesh
+@dataclass(frozen=True)
+class BargeMesh:
+    """The Capytaine body surface of a barge: walls and lids, and which face is which.
+
+    Attributes
+    ----------
+    mesh : AbstractMesh
+        Walls' wetted surface joined with the lids, normals into the water, nested
+        reflection symmetric (port-starboard and fore-aft).
+    lid_cushion : (nb_faces,) int ndarray
+        Index of the cushion a face's lid belongs to, -1 for the walls.
+    lid_grid : tuple of (int, int)
+        Lid panels per cushion along x and y.
+    panel_size_m, wall_panel_size_m : float
+        Target panel edges the mesh was built for [m] (:func:`barge_mesh`).
+    """
+
+    mesh: AbstractMesh
+    lid_cushion: np.ndarray
+    lid_grid: tuple[tuple[int, int], ...]
+    panel_size_m: float
+    wall_panel_size_m: float
+
+    @property
+    def wall_mask(self) -> np.ndarray:
+        """True on wall faces."""
+        return self.lid_cushion < 0
+
+    @property
+    def n_lid_panels(self) -> int:
+        return int(np.sum(self.lid_cushion >= 0))
+
+    @property
+    def n_wall_panels(self) -> int:
+        return int(np.sum(self.lid_cushion < 0))
+
+
+def _cells(x0: float, x1: float, size: float) -> np.ndarray:
+    """Uniform breakpoints from x0 to x1 with cells no longer than ``size``."""
+    n = max(1, int(np.ceil((x1 - x0) / size - 1e-9)))
+    return np.linspace(x0, x1, n + 1)
+
+
+def _graded(x0: float, x1: float, size: float, n_min: int = 1) -> np.ndarray:
+    """Breakpoints from x0 to x1 clustered towards x0 (half-cosine), at least ``n_min`` cells.
+
+    The number of cells is that of a uniform spacing ``size``; the first cell is about
+    ``(1 - cos(pi / 2n))`` of the span, the last about ``pi / 2n``.
+    """
+    n = max(n_min, int(np.ceil((x1 - x0) / size - 1e-9)))
+    return x0 + (x1 - x0) * (1.0 - np.cos(0.5 * np.pi * np.arange(n + 1) / n))
+
+
+def _plane(axis: int, value: float, c1: np.ndarray, c2: np.ndarray, sign: int):
+    """Structured quads on the plane ``coord[axis] = value`` over breakpoints ``c1 x c2``.
+
+    ``c1`` and ``c2`` are the next two coordinates in cyclic order (for axis z: x, y; for
+    x: y, z; for y: z, x), whose cross product is +axis; ``sign`` = -1 flips the normals.
+    """
+    u, v = np.meshgrid(c1, c2, indexing="ij")
+    pts = np.empty(u.shape + (3,))
+    pts[..., axis] = value
+    pts[..., (axis + 1) % 3] = u
+    pts[..., (axis + 2) % 3] = v
+    idx = np.arange(u.size).reshape(u.shape)
+    faces = np.column_stack([idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(),
+                             idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()])
+    if sign < 0:
+        faces = faces[:, ::-1]
+    return pts.reshape(-1, 3), faces
+
+
+def barge_mesh(barge: AcssBarge, panel_size_m: float,
+               wall_panel_size_m: float | None = None) -> BargeMesh:
+    """Walls and lids of a barge as one Capytaine mesh (module docstring, Geometry).
+
+    Parameters
+    ----------
+    barge : AcssBarge
+    panel_size_m : float
+        Largest panel edge [m] along x and y: the lid (a uniform grid, so that the
+        Fourier modes are exact there), the wall faces' horizontal edges and the wall
+        bottoms (a wall thinner than that gets one panel across).
+    wall_panel_size_m : float, optional
+        Sets the number of panels over the walls' depth, ``ceil(depth / size)``; they
+        are clustered towards the wall bottoms (half-cosine), where the flow between the
+        cushion and the sea turns round the edge. Default ``panel_size_m / 2``.
+
+    Returns
+    -------
+    BargeMesh
+        The quarter x <= 0, y <= 0 mirrored about y = 0 and x = 0.
+
+    Notes
+    -----
+    The depth resolution matters as much as the lid's: on the 0.095 m lid, going from 2
+    to 12 uniform panels over the 0.15 m draft raised the pitch frequency by 1.8 %;
+    clustered panels get there with about half as many.
+    """
+    p = float(panel_size_m)
+    if not np.isfinite(p) or p <= 0:
+        raise ValueError(f"panel_size_m must be positive, got {panel_size_m!r}")
+    pz = p / 2 if wall_panel_size_m is None else float(wall_panel_size_m)
+    if not np.isfinite(pz) or pz <= 0:
+        raise ValueError(f"wall_panel_size_m must be positive, got {wall_panel_size_m!r}")
+    L2, B2, T, h = barge.length_m / 2, barge.beam_m / 2, barge.draft_m, barge.inner_level_m
+    a, b = barge.inner_half_length_m, barge.inner_half_beam_m
+    x_b = -barge.bulkhead_m / 2 if barge.n_cushions == 2 else 0.0
+    xs_in = _cells(-a, x_b, p)                      # the (aft) cushion, in the quarter
+    xs_end = _cells(-L2, -a, p)
+    xs_bh = _cells(x_b, 0.0, p) if barge.n_cushions == 2 else np.array([0.0])
+    xs_all = np.concatenate([xs_end, xs_in[1:], xs_bh[1:]])
+    ys_in = _cells(-b, 0.0, p)
+    ys_side = _cells(-B2, -b, p)
+    ys_all = np.concatenate([ys_side, ys_in[1:]])
+    z_out = _graded(-T, 0.0, pz)
+    z_in = _graded(-T, -h, pz)
+    X, Y, Z = 0, 1, 2
+    sheets = [
+        _plane(Y, -B2, z_out, xs_all, -1),          # outer side wall face
+        _plane(X, -L2, ys_all, z_out, -1),          # outer end wall face
+        _plane(Z, -T, xs_all, ys_side, -1),         # side wall bottom
+        _plane(Z, -T, xs_end, ys_in, -1),           # end wall bottom
+        _plane(Y, -b, z_in, xs_in, +1),             # inner side wall face
+        _plane(X, -a, ys_in, z_in, +1),             # inner end wall face
+        _plane(Z, -h, xs_in, ys_in, -1),            # lid (the inner water surface)
+    ]
+    if barge.n_cushions == 2:
+        sheets += [_plane(Z, -T, xs_bh, ys_in, -1),     # bulkhead bottom
+                   _plane(X, x_b, ys_in, z_in, -1)]     # bulkhead face (aft cushion side)
+    verts, faces, offset = [], [], 0
+    for v, f in sheets:
+        verts.append(v)
+        faces.append(f + offset)
+        offset += len(v)
+    quarter = cpt.Mesh(np.concatenate(verts), np.concatenate(faces), name="acss_quarter")
+    mesh = cpt.ReflectionSymmetricMesh(cpt.ReflectionSymmetricMesh(quarter, plane="yOz"),
+                                       plane="xOz", name=f"acss_barge_{barge.n_cushions}c")
+    centers, normals = mesh.faces_centers, mesh.faces_normals
+    is_lid = (np.abs(centers[:, 2] + h) < 1e-9) & (normals[:, 2] < -0.5)
+    lid_cushion = np.full(mesh.nb_faces, -1, dtype=int)
+    if barge.n_cushions == 1:
+        lid_cushion[is_lid] = 0
+    else:
+        lid_cushion[is_lid & (centers[:, 0] < 0)] = 0
+        lid_cushion[is_lid & (centers[:, 0] > 0)] = 1
+    n_lid_x = 2 * (len(xs_in) - 1) if barge.n_cushions == 1 else len(xs_in) - 1
+    grid = tuple((n_lid_x, 2 * (len(ys_in) - 1)) for _ in range(barge.n_cushions))
+    expected = sum(nx * ny for nx, ny in grid)
+    if int(is_lid.sum()) != expected:
+        raise RuntimeError(f"found {int(is_lid.sum())} lid panels, expected {expected}")
+    return BargeMesh(mesh=mesh, lid_cushion=lid_cushion, lid_grid=grid, panel_size_m=p,
+                     wall_panel_size_m=pz)
+
+
+# --------------------------------------------------------------------------- lid modes
+def mode_shapes(barge: AcssBarge, bm: BargeMesh, basis: Basis = "fourier", n_x: int = 6,
+                n_y: int = 2) -> xr.Dataset:
+    """The lid modes of every cushion, evaluated at the lid panel centres.
+
+    Parameters
+    ----------
+    barge : AcssBarge
+    bm : BargeMesh
+        From :func:`barge_mesh`.
+    basis : {"fourier", "panels"}
+        Piston plus cosines ``cos(m pi (x - x0)/l_x) cos(n pi (y - y0)/l_y)``,
+        ``0 <= m <= n_x``, ``0 <= n <= n_y`` (``m = n = 0`` is the piston), or one DOF
+        per lid panel (``n_x`` and ``n_y`` ignored).
+    n_x, n_y : int
+        Highest cosine orders along x and y (fourier only); at most the lid panels
+        along that direction less one (the panel centres alias higher orders).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``shape`` (mode, lid_panel) [m per unit mode amplitude]: the upward water
+        displacement; ``mode_cushion`` (mode) the cushion index; ``order_x``,
+        ``order_y`` (mode; -1 for panel DOFs); over ``lid_panel``: ``x``, ``y`` [m],
+        ``area`` [m^2], ``cushion`` (index) and ``face`` (index in ``bm.mesh``).
+    """
+    faces = np.flatnonzero(bm.lid_cushion >= 0)
+    centers = bm.mesh.faces_centers[faces]
+    areas = bm.mesh.faces_areas[faces]
+    cushion = bm.lid_cushion[faces]
+    names, rows, owner, ox, oy = [], [], [], [], []
+    for c, (plan, label, (nx, ny)) in enumerate(zip(barge.cushion_plans(), barge.cushion_names,
+                                                    bm.lid_grid)):
+        x0, x1, y0, y1 = plan
+        on = cushion == c
+        if basis == "fourier":
+            if not (0 <= n_x <= nx - 1 and 0 <= n_y <= ny - 1):
+                raise ValueError(f"n_x={n_x}, n_y={n_y}: the lid of {label} has {nx} x {ny} "
+                                 f"panels, so at most n_x={nx - 1}, n_y={ny - 1}")
+            ux = (centers[:, 0] - x0) / (x1 - x0)
+            uy = (centers[:, 1] - y0) / (y1 - y0)
+            for m in range(n_x + 1):
+                for n in range(n_y + 1):
+                    f = np.where(on, np.cos(m * np.pi * ux) * np.cos(n * np.pi * uy), 0.0)
+                    names.append(f"{label}_piston" if m == n == 0 else f"{label}_x{m}y{n}")
+                    rows.append(f)
+                    owner.append(c)
+                    ox.append(m)
+                    oy.append(n)
+        elif basis == "panels":
+            for local, i in enumerate(np.flatnonzero(on)):
+                f = np.zeros(len(faces))
+                f[i] = 1.0
+                names.append(f"{label}_panel{local}")
+                rows.append(f)
+                owner.append(c)
+                ox.append(-1)
+                oy.append(-1)
+        else:
+            raise ValueError(f"basis={basis!r}: use 'fourier' or 'panels'")
+    return xr.Dataset(
+        {"shape": (("mode", "lid_panel"), np.array(rows),
+                   {"units": "m/(unit mode amplitude)", "long_name": "upward water displacement"}),
+         "mode_cushion": ("mode", np.array(owner, dtype=int)),
+         "order_x": ("mode", np.array(ox, dtype=int)),
+         "order_y": ("mode", np.array(oy, dtype=int)),
+         "x": ("lid_panel", centers[:, 0], {"units": "m"}),
+         "y": ("lid_panel", centers[:, 1], {"units": "m"}),
+         "area": ("lid_panel", areas, {"units": "m^2"}),
+         "cushion": ("lid_panel", cushion.astype(int)),
+         "face": ("lid_panel", faces.astype(int))},
+        coords={"mode": names}, attrs={"basis": basis, "n_x": int(n_x), "n_y": int(n_y)})
+
+
+def air_volume_change(barge: AcssBarge, modes: xr.Dataset, dofs: Sequence[str]) -> np.ndarray:
+    """``dV_c/dq``: each cushion's air-volume change per unit DOF [m^3 per m or rad].
+
+    Parameters
+    ----------
+    barge : AcssBarge
+    modes : xarray.Dataset
+        From :func:`mode_shapes`.
+    dofs : sequence of str
+        All DOF names, rigid ones first, then ``modes.mode``.
+
+    Returns
+    -------
+    (n_cushions, n_dofs) ndarray
+        Heave ``A_c``, roll ``int y dA``, pitch ``-int x dA`` (bow down lowers the deck
+        forward), a lid mode of that cushion ``-int f dA`` (the water rises into the
+        air), zero otherwise.
+    """
+    v = np.zeros((barge.n_cushions, len(dofs)))
+    col = {d: i for i, d in enumerate(dofs)}
+    for c, plan in enumerate(barge.cushion_plans()):
+        mom = _rect_moments([plan])
+        for d, value in (("Heave", mom["area"]), ("Roll", mom["y"]), ("Pitch", -mom["x"])):
+            if d in col:
+                v[c, col[d]] = value
+    area = modes.area.values
+    for k, name in enumerate(modes.mode.values):
+        c = int(modes.mode_cushion.values[k])
+        v[c, col[str(name)]] = -float(np.sum(modes.shape.values[k] * area))
+    return v
+
+
+# --------------------------------------------------------------------------- the solve
+def cushion_body(bm: BargeMesh, modes: xr.Dataset, rigid_dofs: Sequence[str] = RIGID_DOFS,
+                 rotation_center: Sequence[float] = (0.0, 0.0, 0.0)) -> cpt.FloatingBody:
+    """The Capytaine body: rigid DOFs on the walls only, generalized DOFs on the lids.
+
+    Parameters
+    ----------
+    bm : BargeMesh
+    modes : xarray.Dataset
+        From :func:`mode_shapes`.
+    rigid_dofs : sequence of str
+        Rigid DOF names (Capytaine's).
+    rotation_center : 3 floats
+        Centre of the rigid rotations [m].
+
+    Returns
+    -------
+    capytaine.FloatingBody
+        DOFs in the order ``rigid_dofs`` then ``modes.mode``.
+    """
+    rigid = cpt.rigid_body_dofs(only=list(rigid_dofs), rotation_center=np.asarray(rotation_center, float))
+    dofs = {name: DofOnSubmesh(rigid[name], bm.wall_mask) for name in rigid_dofs}
+    n_faces = bm.mesh.nb_faces
+    face = modes.face.values
+    for k, name in enumerate(modes.mode.values):
+        motion = np.zeros((n_faces, 3))
+        motion[face, 2] = modes.shape.values[k]
+        dofs[str(name)] = motion
+    return cpt.FloatingBody(mesh=bm.mesh, dofs=dofs, name=bm.mesh.name)
+
+
+def _modes_digest(modes: xr.Dataset) -> str:
+    h = hashlib.sha256(CACHE_FORMAT.encode())
+    for name in ("shape", "face"):
+        a = np.ascontiguousarray(modes[name].values.astype(np.float64))
+        h.update(str(a.shape).encode() + a.tobytes())
+    h.update(json.dumps([str(m) for m in modes.mode.values]).encode())
+    return h.hexdigest()
+
+
+def _diffraction(solver, body, dofs, w, wave_directions, rho, g, diff, fk) -> None:
+    """Diffraction and Froude-Krylov forces of one frequency into ``diff``, ``fk`` (direction, dof)."""
+    for kd, beta in enumerate(wave_directions):
+        pb = cpt.DiffractionProblem(body=body, omega=w, wave_direction=float(beta), rho=rho, g=g)
+        res = solver.solve(pb, keep_details=False, _check_wavelength=False)
+        f_fk = froude_krylov_force(pb)
+        diff[kd] = [complex(res.forces[i]) for i in dofs]
+        fk[kd] = [complex(f_fk[i]) for i in dofs]
+
+
+def _release_matrices() -> None:
+    """Free the influence matrices of the frequency just solved.
+
+    Capytaine 3.0 caches ``NestedBlockCirculantMatrix.to_BlockCirculantMatrix`` with an
+    ``lru_cache`` on the method, which keeps every frequency's matrices of a mesh with
+    two reflection symmetries alive (up to 128 of them): 9 GB for 18 frequencies of a
+    3 584-panel barge, against 1.3 GB for two.
+    """
+    clear = getattr(NestedBlockCirculantMatrix.to_BlockCirculantMatrix, "cache_clear", None)
+    if clear is not None:
+        clear()
+
+
+def _bem_raw(body: cpt.FloatingBody, omegas: list[float], wave_directions: Sequence[float], *,
+             rho: float, g: float, progress: bool, n_threads: int | None) -> xr.Dataset:
+    """Solve every problem; Capytaine's dataset layout and convention (e^{-i omega t}).
+
+    The dataset is assembled here from each result's forces: ``assemble_dataset`` builds
+    one record per (result, influenced DOF), re-deriving every DOF's added mass each
+    time, which is cubic in the DOFs (a minute for the 123 panel DOFs of a coarse lid).
+    """
+    solver = cpt.BEMSolver()
+    dofs = list(body.dofs)
+    n, n_dir, n_w = len(dofs), len(wave_directions), len(omegas)
+    am = np.full((n_w, n, n), np.nan)
+    bd = np.full((n_w, n, n), np.nan)
+    diff = np.full((n_w, n_dir, n), np.nan + 0j)
+    fk = np.full((n_w, n_dir, n), np.nan + 0j)
+    with threadpool_limits(limits=n_threads):
+        for iw, w in enumerate(tqdm(omegas, desc="BEM frequencies (cushion modes)", unit="omega",
+                                    disable=not progress)):
+            # One problem at a time: solve_all's memory monitor costs up to 0.2 s per
+            # call. The matrices and their LU factors are reused across the problems of
+            # one frequency. Our resolution check ran before; Capytaine's would repeat it.
+            for jr, d in enumerate(dofs):
+                res = solver.solve(cpt.RadiationProblem(body=body, omega=w, radiating_dof=d,
+                                                        rho=rho, g=g),
+                                   keep_details=False, _check_wavelength=False)
+                a_col, b_col = res.added_mass, res.radiation_damping
+                am[iw, :, jr] = [a_col[i] for i in dofs]
+                bd[iw, :, jr] = [b_col[i] for i in dofs]
+            if np.isfinite(w):
+                _diffraction(solver, body, dofs, w, wave_directions, rho, g, diff[iw], fk[iw])
+            _release_matrices()
+    mat = ("omega", "influenced_dof", "radiating_dof")
+    vec = ("omega", "wave_direction", "influenced_dof")
+    return xr.Dataset(
+        {"added_mass": (mat, am), "radiation_damping": (mat, bd),
+         "diffraction_force": (vec, diff), "Froude_Krylov_force": (vec, fk),
+         "excitation_force": (vec, diff + fk)},
+        coords={"omega": np.asarray(omegas, float), "influenced_dof": dofs, "radiating_dof": dofs,
+                "wave_direction": np.asarray(wave_directions, float), "rho": rho, "g": g,
+                "water_depth": np.inf, "forward_speed": 0.0},
+        attrs={"capytaine_version": cpt.__version__, "body_name": str(body.name),
+               "complex_convention": "exp(-i omega t) (Capytaine)"})
+
+
+def solve_cushion_modes(barge: AcssBarge, omega_rad_s: np.ndarray, panel_size_m: float, *,
+                        wall_panel_size_m: float | None = None, basis: Basis = "fourier",
+                        n_x: int = 6, n_y: int = 2,
+                        rigid_dofs: Sequence[str] = RIGID_DOFS,
+                        rotation_center_z_m: float | None = None,
+                        wave_directions: Sequence[float] = (HEAD_SEAS, BEAM_SEAS),
+                        cache: CacheSpec = False, progress: bool = False,
+                        n_threads: int | None = 1) -> xr.Dataset:
+    """Coupled rigid-body and lid-mode coefficients of a barge, and its mass and stiffness.
+
+    Parameters
+    ----------
+    barge : AcssBarge
+    omega_rad_s : array
+        Finite wave frequencies [rad/s], all resolved by the mesh (longest panel edge
+        <= lambda/8); ``omega = inf`` is solved as well (``added_mass_inf``).
+    panel_size_m, wall_panel_size_m : float
+        Target panel edges [m] (:func:`barge_mesh`).
+    basis, n_x, n_y
+        Lid modes (:func:`mode_shapes`).
+    rigid_dofs : sequence of str
+        Rigid DOFs, among ``Surge, Sway, Heave, Roll, Pitch``.
+    rotation_center_z_m : float, optional
+        Height of the rotation centre above the outer waterline [m]. Default: the centre
+        of gravity. A barge free in surge and sway (the soft-moored model) pitches and
+        rolls about a point near its CG; rotations about the waterline origin with surge
+        and sway held would add ``m z_G^2`` to the roll inertia (45 % of it).
+    wave_directions : sequence of float
+        Capytaine wave directions [rad] of the diffraction problems: pi is head seas
+        (towards -x), pi/2 beam seas (towards +y).
+    cache : bool or path
+        BEM cache (:mod:`ses_sim.hydro.cache`); the key covers the mesh, the mode shapes,
+        the DOFs, the frequencies and directions and the solver settings.
+    progress : bool
+        Progress bar over the frequencies.
+    n_threads : int or None
+        BLAS threads during the solve (None: the library's default). One is fastest for
+        meshes of a few hundred panels per symmetry quarter: on a shared 2-core machine
+        the default threads made a 788-panel solve 1.4 times slower when it was quiet
+        and up to 8 times when it was busy.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``e^{+i omega t}``, per unit wave amplitude, phase at the origin.
+        Over (omega, influenced_dof, radiating_dof): ``added_mass``,
+        ``radiation_damping``; ``added_mass_inf``; over (omega, wave_direction,
+        influenced_dof): ``excitation``, ``froude_krylov``; over (influenced_dof,
+        radiating_dof): ``mass``, ``hydrostatic_stiffness`` (rigid body and lid modes),
+        ``air_stiffness``; over (cushion, radiating_dof): ``air_volume_change``
+        [m^3/unit]; over cushion: ``air_spring`` kappa (p_a + p_c0)/V_c [Pa/m^3],
+        ``cushion_area`` [m^2], ``cushion_volume`` [m^3]; the lid modes' ``mode_shape``
+        (mode, lid_panel) with the panels' ``lid_x``, ``lid_y``, ``lid_area``. Attrs:
+        the barge's fields, panel counts, ``solve_time_s`` (0 on a cache hit),
+        ``cache_hit``, ``rigid_dofs``, ``omega_resolved_max``.
+    """
+    omega = np.sort(np.asarray(omega_rad_s, dtype=float))
+    if omega.size == 0 or not np.all(np.isfinite(omega)) or omega[0] <= 0:
+        raise ValueError("omega_rad_s must hold finite positive frequencies")
+    unknown = set(rigid_dofs) - set(ALL_RIGID_DOFS)
+    if unknown:
+        raise ValueError(f"rigid_dofs {sorted(unknown)} unknown; use some of {list(ALL_RIGID_DOFS)}")
+    rigid_dofs = [d for d in ALL_RIGID_DOFS if d in rigid_dofs]
+    z_r = barge.z_g_m if rotation_center_z_m is None else float(rotation_center_z_m)
+    bm = barge_mesh(barge, panel_size_m, wall_panel_size_m)
+    report = resolution_report(bm.mesh, omega, barge.g)
+    if not bool(report.resolved.all()):
+        raise ValueError(f"{report.attrs['summary']}: refine the mesh or cap the frequencies")
+    modes = mode_shapes(barge, bm, basis, n_x, n_y)
+    body = cushion_body(bm, modes, rigid_dofs, (0.0, 0.0, z_r))
+    dofs = list(body.dofs)
+    omegas = [float(w) for w in omega] + [np.inf]
+    directory = cache_dir(cache)
+    key = None
+    raw = None
+    t0 = time.perf_counter()
+    if directory is not None:
+        solver = cpt.BEMSolver()
+        base = bem_cache_key(bm.mesh, None, np.array(omegas), dofs=dofs,
+                             rotation_center=(0.0, 0.0, z_r), rho=barge.rho, g=barge.g,
+                             water_depth=np.inf, wave_directions=list(wave_directions),
+                             forward_speed=0.0, capytaine_version=cpt.__version__,
+                             solver_settings=solver.exportable_settings)
+        key = hashlib.sha256((base + _modes_digest(modes)).encode()).hexdigest()
+        raw = load_cached(directory, key)
+        if raw is not None:
+            LOG.info("BEM cache hit: %s.nc", directory / key)
+    hit = raw is not None
+    if raw is None:
+        LOG.info("cushion modes: %s, %d DOFs, %d frequencies", report.attrs["summary"],
+                 len(dofs), len(omegas))
+        raw = _bem_raw(body, omegas, wave_directions, rho=barge.rho, g=barge.g,
+                       progress=progress, n_threads=n_threads)
+        if directory is not None:
+            store_cached(directory, key, raw, description=dict(
+                module="ses_sim.hydro.cushion_modes", barge=asdict(barge),
+                panel_size_m=bm.panel_size_m, wall_panel_size_m=bm.wall_panel_size_m,
+                basis=basis, n_x=n_x, n_y=n_y, dofs=dofs,
+                omega=omegas, wave_directions=list(wave_directions)))
+    solve_time = 0.0 if hit else time.perf_counter() - t0
+    return _assemble(barge, bm, modes, raw, rigid_dofs, dofs, z_r, list(wave_directions),
+                     dict(solve_time_s=solve_time, cache_hit=int(hit),
+                          omega_resolved_max=resolved_omega_max(float(report.max_panel_size), barge.g),
+                          resolution_summary=report.attrs["summary"]))
+
+
+def _assemble(barge, bm, modes, raw, rigid_dofs, dofs, z_r, wave_directions, extra) -> xr.Dataset:
+    """Capytaine's dataset (e^{-i omega t}) to ours, with M, C and the cushion data."""
+    def named(da):
+        return da.assign_coords({d: [str(v) for v in da[d].values]
+                                 for d in ("influenced_dof", "radiating_dof") if d in da.dims})
+
+    w_all = np.asarray(raw.omega.values, dtype=float)
+    finite = np.flatnonzero(np.isfinite(w_all))
+    finite = finite[np.argsort(w_all[finite])]
+    inf = np.flatnonzero(np.isinf(w_all))
+    mat = ("influenced_dof", "radiating_dof")
+
+    def matrix(name):
+        return named(raw[name]).sel(influenced_dof=dofs, radiating_dof=dofs).transpose("omega", *mat)
+
+    am, bd = matrix("added_mass"), matrix("radiation_damping")
+    data = {
+        "added_mass": (("omega", *mat), am.values[finite]),
+        "radiation_damping": (("omega", *mat), bd.values[finite]),
+        "added_mass_inf": (mat, am.values[inf[0]]),
+    }
+    for ours, theirs in (("excitation", "excitation_force"), ("froude_krylov", "Froude_Krylov_force")):
+        da = named(raw[theirs]).sel(influenced_dof=dofs).sel(
+            wave_direction=wave_directions, method="nearest").transpose("omega", "wave_direction",
+                                                                        "influenced_dof")
+        data[ours] = (("omega", "wave_direction", "influenced_dof"),
+                      np.conj(da.values[finite]).astype(np.complex128))
+    n_r = len(rigid_dofs)
+    n = len(dofs)
+    mass = np.zeros((n, n))
+    mass[:n_r, :n_r] = rigid_mass(barge, rigid_dofs, z_r)
+    c_hs = np.zeros((n, n))
+    c_hs[:n_r, :n_r] = rigid_stiffness(barge, rigid_dofs, z_r)
+    shape, area = modes.shape.values, modes.area.values
+    owner = modes.mode_cushion.values
+    same = owner[:, None] == owner[None, :]
+    c_hs[n_r:, n_r:] = barge.rho * barge.g * (shape * area) @ shape.T * same
+    v = air_volume_change(barge, modes, dofs)
+    a_c = np.array([_rect_moments([p])["area"] for p in barge.cushion_plans()])
+    vol = a_c * barge.air_height_m
+    k_air = barge.kappa * (barge.p_atm_pa + barge.cushion_pressure_pa) / vol
+    c_air = np.einsum("c,ci,cj->ij", k_air, v, v)
+    ds = xr.Dataset(
+        {**data,
+         "mass": (mat, mass), "hydrostatic_stiffness": (mat, c_hs), "air_stiffness": (mat, c_air),
+         "air_volume_change": (("cushion", "radiating_dof"), v),
+         "air_spring": ("cushion", k_air), "cushion_area": ("cushion", a_c),
+         "cushion_volume": ("cushion", vol),
+         "mode_shape": (("mode", "lid_panel"), shape),
+         "mode_order_x": ("mode", modes.order_x.values), "mode_order_y": ("mode", modes.order_y.values),
+         "mode_cushion": ("mode", modes.mode_cushion.values),
+         "lid_x": ("lid_panel", modes.x.values), "lid_y": ("lid_panel", modes.y.values),
+         "lid_area": ("lid_panel", area), "lid_cushion": ("lid_panel", modes.cushion.values)},
+        coords={"omega": w_all[finite], "influenced_dof": dofs, "radiating_dof": dofs,
+                "wave_direction": np.asarray(wave_directions, float),
+                "cushion": list(barge.cushion_names), "mode": [str(m) for m in modes.mode.values]},
+        attrs={**{f"barge_{k}": v for k, v in asdict(barge).items()},
+               "rigid_dofs": json.dumps(list(rigid_dofs)), "rotation_center_z_m": z_r,
+               "basis": modes.attrs["basis"], "n_x": modes.attrs["n_x"], "n_y": modes.attrs["n_y"],
+               "panel_size_m": bm.panel_size_m, "wall_panel_size_m": bm.wall_panel_size_m,
+               "n_wall_panels": bm.n_wall_panels,
+               "n_lid_panels": bm.n_lid_panels, "n_dofs": n,
+               "capytaine_version": cpt.__version__,
+               "complex_convention": "exp(+i omega t)",
+               "source": ("ses_sim.hydro.cushion_modes: air-cushion supported barge, walls + lid "
+                          "modes (Pinkster et al. 1998)"), **extra})
+    units = {"added_mass": "kg (generalized)", "radiation_damping": "kg/s (generalized)",
+             "added_mass_inf": "kg (generalized)", "excitation": "N/m (generalized)",
+             "froude_krylov": "N/m (generalized)", "mass": "kg (generalized)",
+             "hydrostatic_stiffness": "N/m (generalized)", "air_stiffness": "N/m (generalized)",
+             "air_volume_change": "m^3 per unit DOF", "air_spring": "Pa/m^3",
+             "cushion_area": "m^2", "cushion_volume": "m^3", "mode_shape": "m per unit mode",
+             "lid_x": "m", "lid_y": "m", "lid_area": "m^2"}
+    for name, u in units.items():
+        ds[name].attrs["units"] = u
+    ds["omega"].attrs.update(units="rad/s")
+    ds["wave_direction"].attrs.update(units="rad", long_name="Capytaine wave direction: pi head "
+                                      "seas (towards -x), pi/2 beam seas (towards +y)")
+    return ds
+
+
+def select_modes(ds: xr.Dataset, n_x: int | None = None, n_y: int | None = None) -> xr.Dataset:
+    """The same barge with fewer Fourier lid modes (orders ``m <= n_x``, ``n <= n_y``).
+
+    Dropping a DOF from a solved set is exact: each radiation problem of the coupled
+    solve holds every other DOF still, so the coefficients of the kept DOFs are those a
+    solve with the smaller basis would give. One solve with many modes therefore gives
+    the convergence in the number of modes.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        From :func:`solve_cushion_modes` with ``basis="fourier"``.
+    n_x, n_y : int, optional
+        Highest orders kept; None keeps all. ``n_x = n_y = 0`` keeps the pistons.
+
+    Returns
+    -------
+    xarray.Dataset
+        The rigid DOFs and the kept modes, with ``n_x``, ``n_y`` and ``n_dofs`` updated.
+    """
+    if ds.attrs["basis"] != "fourier":
+        raise ValueError(f"select_modes needs Fourier modes, not basis={ds.attrs['basis']!r}")
+    rigid = json.loads(ds.attrs["rigid_dofs"])
+    keep = np.ones(ds.sizes["mode"], dtype=bool)
+    if n_x is not None:
+        keep &= ds.mode_order_x.values <= n_x
+    if n_y is not None:
+        keep &= ds.mode_order_y.values <= n_y
+    kept = [str(m) for m in ds.mode.values[keep]]
+    out = ds.sel(influenced_dof=rigid + kept, radiating_dof=rigid + kept, mode=kept)
+    out.attrs.update(n_dofs=len(rigid) + len(kept),
+                     n_x=int(ds.attrs["n_x"] if n_x is None else min(n_x, ds.attrs["n_x"])),
+                     n_y=int(ds.attrs["n_y"] if n_y is None else min(n_y, ds.attrs["n_y"])))
+    return out
+
+
+def without_modes(ds: xr.Dataset) -> xr.Dataset:
+    """The same barge with a rigid inner water surface: the lid modes dropped.
+
+    The rigid DOFs' coefficients of the coupled solve are those of the walls moving
+    with the lids held (Pinkster et al.'s "potentials associated with the flow around the
+    structure oscillating in still water under the assumption that the free surface
+    within each air cushion is rigid and fixed"), so dropping the modes is exactly the
+    rigid-surface model: a closed air spring over flat water.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        From :func:`solve_cushion_modes`.
+
+    Returns
+    -------
+    xarray.Dataset
+        Only the rigid DOFs; the lid panel and mode data dropped.
+    """
+    rigid = json.loads(ds.attrs["rigid_dofs"])
+    out = ds.sel(influenced_dof=rigid, radiating_dof=rigid)
+    out = out.drop_dims(["mode", "lid_panel"])
+    out.attrs.update(n_dofs=len(rigid), basis="none (rigid inner surface)", n_x=-1, n_y=-1)
+    return out
+
+
+# --------------------------------------------------------------------------- analysis
+def _spline(ds: xr.Dataset, name: str):
+    return CubicSpline(ds.omega.values, ds[name].values, axis=0)
+
+
+def _stiffness(ds: xr.Dataset) -> np.ndarray:
+    return ds.hydrostatic_stiffness.values + ds.air_stiffness.values
+
+
+def _added_mass_at(ds: xr.Dataset, spline, w: float) -> np.ndarray:
+    """A(w): the spline inside the BEM range, A_inf above it, A(w_min) below it."""
+    lo, hi = float(ds.omega[0]), float(ds.omega[-1])
+    if w > hi:
+        return ds.added_mass_inf.values
+    return spline(max(w, lo))
+
+
+def _eig(ds: xr.Dataset, a: np.ndarray, j: int) -> tuple[float, float]:
+    """The undamped eigenfrequency [rad/s] that dominates DOF j's static flexibility, and its share.
+
+    With ``phi^T (M+A) phi = 1``, the static flexibility of DOF j is
+    ``sum_i phi_ij^2 / lambda_i``: the mode with the largest term is the one a force on
+    DOF j excites most. (The largest effective modal mass would pick the air-spring mode,
+    where the barge heaves against its own inner water at about 100 rad/s.)
+    """
+    m = ds.mass.values + a
+    m = (m + m.T) / 2
+    c = _stiffness(ds)
+    c = (c + c.T) / 2
+    lam, vec = scipy.linalg.eig(c, m)
+    lam = lam.real
+    share = np.zeros(len(lam))
+    for i in range(len(lam)):
+        if not np.isfinite(lam[i]) or lam[i] <= 1e-9 * np.abs(lam[np.isfinite(lam)]).max():
+            continue
+        phi = vec[:, i].real
+        modal = float(phi @ m @ phi)
+        if modal > 0:
+            share[i] = phi[j] ** 2 / (modal * lam[i])
+    i = int(np.argmax(share))
+    return float(np.sqrt(lam[i])), float(share[i] / share.sum())
+
+
+def natural_frequencies(ds: xr.Dataset, dofs: Sequence[str] = ("Heave", "Roll", "Pitch"), *,
+                        tol_rad_s: float = 1e-5) -> xr.Dataset:
+    """Coupled undamped natural frequencies, consistent with the frequency-dependent A(omega).
+
+    For each rigid DOF j and trial frequency w: solve ``C phi = Omega^2 (M + A(w)) phi``
+    (all DOFs, lid modes included) and take the eigenmode that carries the largest share
+    of DOF j's static flexibility, ``phi_j^2 / (Omega^2 phi^T (M+A) phi)`` (the resonance
+    a force on DOF j excites most). The natural frequency is the root of
+    ``Omega_j(w) = w``: the first sign change of ``Omega_j(w) - w`` over the BEM
+    frequencies, refined by Brent's method. ``A(w)`` is a cubic spline through the BEM
+    values, ``A_inf`` above the last BEM frequency and ``A(w_1)`` below the first.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        From :func:`solve_cushion_modes` (or :func:`without_modes`).
+    dofs : sequence of str
+        Rigid DOFs whose natural frequencies are wanted.
+    tol_rad_s : float
+        Tolerance on the root [rad/s].
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``rigid_dof``: ``omega_n`` [rad/s], ``period`` [s], ``participation`` (the
+        mode's share of DOF j's static flexibility), ``in_bem_range`` (False: the
+        frequency lies outside the BEM data, with ``A_inf`` above it or ``A(w_1)`` below;
+        NaN, with a warning, if that answer falls back inside the data).
+    """
+    spline = _spline(ds, "added_mass")
+    names = [str(d) for d in ds.radiating_dof.values]
+    grid = ds.omega.values
+    lo, hi = float(grid[0]), float(grid[-1])
+    omega_n, shares, inside = [], [], []
+    for dof in dofs:
+        j = names.index(dof)
+
+        def excess(w: float) -> float:
+            return _eig(ds, _added_mass_at(ds, spline, w), j)[0] - w
+
+        g = np.array([excess(w) for w in grid])
+        cross = np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))
+        down = [k for k in cross if g[k] > 0]             # Omega_j(w) - w falls through 0
+        if cross.size:
+            k = int(down[0] if down else cross[0])
+            w = scipy.optimize.brentq(excess, grid[k], grid[k + 1], xtol=tol_rad_s)
+        elif g[-1] > 0:      # above the BEM range: with A_inf
+            w = _eig(ds, ds.added_mass_inf.values, j)[0]
+        else:                # below it: with A(w_1)
+            w = _eig(ds, _added_mass_at(ds, spline, lo), j)[0]
+        if cross.size == 0 and lo <= w <= hi:
+            LOG.warning("natural frequency of %s: no root inside %.3f-%.3f rad/s, and the one with "
+                        "A %s gives %.4f rad/s inside it; extend the frequencies", dof, lo, hi,
+                        "at infinity" if g[-1] > 0 else f"at {lo:.3f} rad/s", w)
+            w = np.nan
+        omega_n.append(w)
+        shares.append(_eig(ds, _added_mass_at(ds, spline, w), j)[1] if np.isfinite(w) else np.nan)
+        inside.append(bool(lo <= w <= hi) and cross.size > 0)
+    res = xr.Dataset({"omega_n": ("rigid_dof", np.array(omega_n), {"units": "rad/s"}),
+                      "participation": ("rigid_dof", np.array(shares)),
+                      "in_bem_range": ("rigid_dof", np.array(inside))},
+                     coords={"rigid_dof": list(dofs)}, attrs={"n_dofs": len(names)})
+    res["period"] = ("rigid_dof", 2 * np.pi / res.omega_n.values, {"units": "s"})
+    return res
+
+
+def response(ds: xr.Dataset, omega_rad_s: np.ndarray | None = None,
+             held: Sequence[str] = ()) -> xr.Dataset:
+    """Motion, lid-mode and cushion-pressure RAOs per unit wave amplitude.
+
+    ``[-omega^2 (M + A) + i omega B + C] q = F`` at each frequency and wave direction;
+    coefficients between BEM frequencies from cubic splines.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        From :func:`solve_cushion_modes` (or :func:`without_modes`).
+    omega_rad_s : array, optional
+        Wave frequencies [rad/s] inside the BEM range; default the BEM frequencies.
+    held : sequence of str, optional
+        DOFs held still (their RAO is zero): the rigid DOFs for the captive barge of
+        the paper's §5.3, whose inner water still moves.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``e^{+i omega t}``, the wave crest at the origin at t = 0. ``rao`` (omega,
+        wave_direction, dof) complex [m/m, rad/m, mode amplitude/m]; ``cushion_pressure``
+        (omega, wave_direction, cushion) complex [Pa/m]; ``cushion_pressure_nondim``
+        |p_c| / (rho g) [m/m]; ``air_volume`` (omega, wave_direction, cushion) [m^3/m].
+    """
+    w_bem = ds.omega.values
+    omega = w_bem if omega_rad_s is None else np.asarray(omega_rad_s, dtype=float)
+    if omega.min() < w_bem[0] - _TOL or omega.max() > w_bem[-1] + _TOL:
+        raise ValueError(f"omega from {omega.min():.3f} to {omega.max():.3f} rad/s leaves the BEM "
+                         f"range {w_bem[0]:.3f}-{w_bem[-1]:.3f} rad/s")
+    dofs = [str(d) for d in ds.radiating_dof.values]
+    unknown = set(held) - set(dofs)
+    if unknown:
+        raise ValueError(f"held DOFs {sorted(unknown)} are not in the dataset")
+    free = np.array([d not in held for d in dofs])
+    a, b, f = (_spline(ds, n)(omega) for n in ("added_mass", "radiation_damping", "excitation"))
+    m, c = ds.mass.values, _stiffness(ds)
+    z = -omega[:, None, None] ** 2 * (m + a) + 1j * omega[:, None, None] * b + c
+    z = z[:, free][:, :, free]
+    q = np.zeros(f.shape, dtype=complex)                            # (omega, direction, dof)
+    q[..., free] = np.linalg.solve(z[:, None], f[..., free][..., None])[..., 0]
+    dv = np.einsum("ci,wdi->wdc", ds.air_volume_change.values, q)
+    p = -ds.air_spring.values * dv
+    rho_g = float(ds.attrs["barge_rho"]) * float(ds.attrs["barge_g"])
+    return xr.Dataset(
+        {"rao": (("omega", "wave_direction", "dof"), q,
+                 {"long_name": "response per unit wave amplitude (pitch bow down, roll port up)"}),
+         "cushion_pressure": (("omega", "wave_direction", "cushion"), p, {"units": "Pa/m"}),
+         "cushion_pressure_nondim": (("omega", "wave_direction", "cushion"), np.abs(p) / rho_g,
+                                     {"units": "m/m", "long_name": "|p_c| / (rho g) per wave amplitude"}),
+         "air_volume": (("omega", "wave_direction", "cushion"), dv, {"units": "m^3/m"})},
+        coords={"omega": omega, "wave_direction": ds.wave_direction.values, "dof": dofs,
+                "cushion": ds.cushion.values},
+        attrs={"complex_convention": "exp(+i omega t)", "held": json.dumps(list(held))})
+
+
+def frequency_domain(ds: xr.Dataset, omega_rad_s: np.ndarray | None = None,
+                     dofs: Sequence[str] = ("Heave", "Roll", "Pitch")) -> xr.Dataset:
+    """Natural frequencies and the head- and beam-sea responses in one dataset.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        From :func:`solve_cushion_modes` (or :func:`select_modes`, :func:`without_modes`).
+    omega_rad_s : array, optional
+        Wave frequencies of the responses [rad/s]; default the BEM frequencies.
+    dofs : sequence of str
+        Rigid DOFs whose natural frequencies are wanted.
+
+    Returns
+    -------
+    xarray.Dataset
+        :func:`natural_frequencies` (over ``rigid_dof``) merged with :func:`response`
+        (over ``omega``, ``wave_direction``, ``dof``, ``cushion``).
+    """
+    out = xr.merge([natural_frequencies(ds, dofs), response(ds, omega_rad_s)], combine_attrs="drop")
+    out.attrs.update(complex_convention="exp(+i omega t)", n_dofs=int(ds.attrs["n_dofs"]))
+    return out
