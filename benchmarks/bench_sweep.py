@@ -8,7 +8,9 @@ efficiency, the dask LocalCluster's overhead, and where a case's time goes.
   2 workers, and a dask ``LocalCluster`` of 2 single-threaded worker processes:
   the parallel efficiency ``t(1) / (2 t(2))`` (goal ≥ 90 %) and the dask/pool ratio.
 * Per case, from the rows: setup (equilibrium, fit from the caches, wave table),
-  integration, and analysis (statistics, ISO 2631, the row written).
+  integration, analysis (statistics, ISO 2631) and the rest of the case (its vessel
+  resolved, the sea's components, the traces); and the wall time a case takes a
+  worker, the driver's share (keys, Parquet rows) and the pool's traffic included.
 
 Results go to ``benchmarks/results/bench_sweep.{json,md}``.
 
@@ -74,12 +76,16 @@ def main() -> None:
         shutil.rmtree(tmp, ignore_errors=True)
     split = {k: float(table[f"time_{k}_s"].mean()) for k in ("setup", "integration", "analysis")}
     split["case"] = float(table["time_case_s"].mean())
+    # in the case but in none of the three: the vessel resolved, the sea's components, the traces
+    split["other"] = split["case"] - split["setup"] - split["integration"] - split["analysis"]
+    per_worker = 2.0 * t_whole / n_whole  # wall time a case takes a worker, the driver and the pool included
     status = {str(k): int(v) for k, v in table["status"].value_counts().items()}
     result = indices(whole, table)["rms_acc_cg"]
     efficiency = t1 / (2.0 * t2)
     res = {"machine": machine_info(), "cases": n_whole, "wall_2_workers_s": t_whole, "status": status,
            "subset_cases": n_subset, "subset_1_worker_s": t1, "subset_2_workers_s": t2, "subset_dask_s": t_dask,
            "efficiency": efficiency, "dask_over_pool": t_dask / t2, "per_case_s": split,
+           "wall_per_case_per_worker_s": per_worker,
            "indices_rms_acc_cg": result}
     lines = [
         "# A 1,000-case Sobol' study of 300 s ses35 runs", "",
@@ -100,12 +106,15 @@ def main() -> None:
             whole.parameters, result.get("S1", []), result.get("S1_conf", []), result.get("ST", []),
             result.get("ST_conf", []))) + ".", "",
         "Time per case (mean over the whole study, in the workers):", "",
-        "| setup | integration | analysis | whole case |", "|---|---|---|---|",
+        "| setup | integration | analysis | other | whole case | wall a case a worker |", "|---|---|---|---|---|---|",
         f"| {split['setup'] * 1e3:.0f} ms | {split['integration'] * 1e3:.0f} ms | {split['analysis'] * 1e3:.0f} ms | "
-        f"{split['case'] * 1e3:.0f} ms |", "",
-        "Setup is the equilibrium and the radiation fit (from the caches after the first case of each "
-        "configuration), the sea's components and the wave table; analysis is the statistics, ISO 2631 and "
-        "the outputs. The Parquet row and the pool's traffic are in the wall time only.",
+        f"{split['other'] * 1e3:.0f} ms | {split['case'] * 1e3:.0f} ms | {per_worker * 1e3:.0f} ms |", "",
+        "Setup is the run's: the equilibrium (solved once per configuration), the radiation fit and the compiled "
+        "code (from the caches), and the wave table (made once per sea in a worker: the cases that share a sea run "
+        "one after the other in one worker, and the others read it from its cache); analysis is the statistics, "
+        "ISO 2631 and the outputs; other is the rest of the case (its vessel resolved, the sea's components, the "
+        "traces). The wall time a case takes a worker (2 x wall / cases) adds the driver's share (the case keys, "
+        "the Parquet row, the final read of the store) and the pool's traffic.",
     ]
     report = "\n".join(lines) + "\n"
     write_results("bench_sweep", res, report)
