@@ -2,7 +2,8 @@
 
 * A 30-frequency x 3-steepness time-domain RAO set of ses35 (50 kn, the CLI's
   default range and steepnesses 0.01, 0.03, 0.05) on 2 worker processes against the
-  same set run serially in this process, back to back (goal: ratio >= 1.8 on 2 cores).
+  same set run serially in this process, in interleaved rounds, the medians compared
+  (goal: ratio >= 1.8 on 2 cores).
 * The linear frequency-domain model's time for the same 30 frequencies.
 * Time domain (small amplitude, kA 0.0005) against the linear model at 0 and 50 kn on the
   BEM data, and at 50 kn above them up to 14 rad/s (the cushion resonance):
@@ -34,6 +35,7 @@ from ses_sim.analysis.rao import RaoOptions, default_frequencies, rao_set, wave_
 from ses_sim.config import load_vessel, with_value  # noqa: E402
 from ses_sim.hull import cached_fit, load_hull_hydrodynamics, read_hull_data, speed_corrected  # noqa: E402
 from ses_sim.equilibrium import equilibrium_of  # noqa: E402
+from ses_sim import run as run_module  # noqa: E402
 
 STEEPNESS = (0.01, 0.03, 0.05)
 CHANNELS = ("heave", "pitch", "p_cushion", "p_bag", "acc_cg")
@@ -79,20 +81,30 @@ def _step_cost() -> dict:
     return {str(tol): 1e6 * t for tol, t in best.items()}
 
 
+#: interleaved rounds of the serial and the parallel set
+ROUNDS = 3
+
+
 def main() -> None:
     vessel = load_vessel("ses35")
     omega = default_frequencies(vessel, 30)
     # warm: compile, fit, solve the equilibrium once (both timings below start warm)
     rao_set(vessel, omega[:2], [STEEPNESS[0]], workers=1, progress=False)
     # serial on one core: one BLAS thread, as each worker has (BLAS's threads gain nothing on
-    # these small fits, and would let the "serial" run use both cores)
-    with threadpool_limits(1):
-        t0 = time.perf_counter()
-        serial = rao_set(vessel, omega, STEEPNESS, workers=1, progress=False)
-        t_serial = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    parallel = rao_set(vessel, omega, STEEPNESS, workers=2, progress=False)
-    t_parallel = time.perf_counter() - t0
+    # these small fits, and would let the "serial" run use both cores); ROUNDS interleaved
+    # rounds, the medians compared; each run starts without the wave tables an earlier one
+    # kept (the forked workers would inherit them)
+    walls: dict[int, list[float]] = {1: [], 2: []}
+    sets = {}
+    for _ in range(ROUNDS):
+        for workers in (1, 2):
+            run_module._TABLES.clear()
+            with threadpool_limits(1):
+                t0 = time.perf_counter()
+                sets[workers] = rao_set(vessel, omega, STEEPNESS, workers=workers, progress=False)
+                walls[workers].append(time.perf_counter() - t0)
+    serial, parallel = sets[1], sets[2]
+    t_serial, t_parallel = float(np.median(walls[1])), float(np.median(walls[2]))
     same = bool(np.array_equal(serial.heave.values, parallel.heave.values, equal_nan=True))
     status = {s: int((parallel.status == s).sum()) for s in np.unique(parallel.status.values)}
     t0 = time.perf_counter()
@@ -104,7 +116,9 @@ def main() -> None:
                  "50 kn, direct convolution": _agreement(50.0, radiation="convolution")}
     step_us = _step_cost()
     res = {"machine": machine_info(), "cases": int(omega.size * len(STEEPNESS)), "serial_s": t_serial,
-           "parallel_2_s": t_parallel, "ratio": t_serial / t_parallel, "same_results": same, "status": status,
+           "parallel_2_s": t_parallel, "ratio": t_serial / t_parallel, "rounds": ROUNDS,
+           "serial_rounds_s": walls[1], "parallel_2_rounds_s": walls[2],
+           "round_ratios": [a / b for a, b in zip(walls[1], walls[2])], "same_results": same, "status": status,
            "linear_s": t_linear, "agreement": agreement, "step_us_by_tolerance": step_us, "options": repr(RaoOptions())}
     lines = [
         "# RAO sets: parallel against serial, the linear model, time domain against linear",
@@ -115,11 +129,13 @@ def main() -> None:
         f"Machine: {res['machine']['cpus']} CPUs (shared), commit {res['machine']['git_commit'][:10]}"
         f"{' (dirty tree)' if res['machine']['git_dirty'] else ''}.",
         "",
-        "| | wall [s] |",
-        "|---|---|",
-        f"| serial (this process, one core: one BLAS thread) | {t_serial:.1f} |",
-        f"| 2 worker processes | {t_parallel:.1f} |",
-        f"| **ratio** (goal ≥ 1.8) | **×{res['ratio']:.2f}** {'met' if res['ratio'] >= 1.8 else 'not met'} |",
+        f"| | wall [s], median of {ROUNDS} interleaved rounds | rounds |",
+        "|---|---|---|",
+        f"| serial (this process, one core: one BLAS thread) | {t_serial:.2f} | "
+        f"{', '.join(f'{t:.2f}' for t in walls[1])} |",
+        f"| 2 worker processes | {t_parallel:.2f} | {', '.join(f'{t:.2f}' for t in walls[2])} |",
+        f"| **ratio** (goal ≥ 1.8) | **×{res['ratio']:.2f}** {'met' if res['ratio'] >= 1.8 else 'not met'} | "
+        f"{', '.join(f'×{r:.2f}' for r in res['round_ratios'])} |",
         f"| linear model, same {omega.size} frequencies | {t_linear:.3f} |",
         "",
         f"Identical results serial and parallel: {same}. Case status: {status} (the stops are the wet deck "
