@@ -17,6 +17,7 @@ the steady flows.
 from __future__ import annotations
 
 import difflib
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -378,6 +379,10 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
     first = errors[0]
     loc = ".".join(str(x) for x in first["loc"])
     msg = first["msg"].removeprefix("Value error, ")
+    key = re.match(r"([A-Za-z_]\w*): (.*)", msg)
+    if first["type"] == "value_error" and loc and key:
+        # a section's own check names its key: "hull" + "beam_m: ..." reads "hull.beam_m: ..."
+        loc, msg = f"{loc}.{key.group(1)}", key.group(2)
     if first["type"] == "extra_forbidden":
         msg = "unknown key (check the spelling; the allowed keys are in the README)"
     elif first["type"] == "missing":
