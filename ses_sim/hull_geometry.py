@@ -7,7 +7,6 @@ one, and checks a mesh hull against the cushion as the config checks the others.
 
 from __future__ import annotations
 
-import hashlib
 import warnings
 from pathlib import Path
 
@@ -20,7 +19,7 @@ from .hydro.geometry import SectionTable, box_table, mesh_table, sections_table,
 #: formats Capytaine reads itself; every other suffix goes to meshio
 CAPYTAINE_FORMATS = {".gdf", ".pnl", ".hst", ".mar", ".nem", ".msh_nemoh", ".rad", ".tec"}
 
-#: section tables made in this process: (hull config, wet deck, mesh file hash) -> table
+#: section tables made in this process: (hull config, wet deck, mesh file and its stamp) -> table
 _TABLES: dict[tuple, SectionTable] = {}
 
 
@@ -77,10 +76,14 @@ def _level_spacing(vessel: Vessel, height_m: float) -> float:
 def section_table(vessel: Vessel) -> SectionTable:
     """The section table of the vessel's side hulls (both hulls: ``n_hulls`` 2); made once per hull."""
     h = vessel.hull
-    mesh_digest = ""
-    if h.kind == "mesh":
-        mesh_digest = hashlib.sha256(vessel.mesh_path().read_bytes()).hexdigest() if vessel.mesh_path().is_file() else ""
-    key = (h.model_dump_json(), vessel.cushion.wet_deck_height_m, str(vessel.mesh_path()), mesh_digest)
+    # a mesh file changed on disk (other modification time or size) is read again, as the hydro
+    # file is (ses_sim.hull.read_hull_data); its content is not re-hashed at every call (the
+    # equilibrium calls this at every trial)
+    mesh_stamp = ()
+    if h.kind == "mesh" and vessel.mesh_path().is_file():
+        st = vessel.mesh_path().stat()
+        mesh_stamp = (str(vessel.mesh_path().resolve()), st.st_mtime_ns, st.st_size)
+    key = (h.model_dump_json(), vessel.cushion.wet_deck_height_m, str(vessel.mesh_path()), mesh_stamp)
     if key not in _TABLES:
         _TABLES[key] = _make_table(vessel)
     return _TABLES[key]

@@ -361,7 +361,7 @@ def study_cases(study: Study, model_name: str = "simulator") -> list[StudyCase]:
     outputs = json.dumps([o.model_dump() for o in study.outputs], sort_keys=True)
     base = json.dumps(study.model_dump(exclude={"design", "parameters", "outputs", "source_path", "name",
                                                 "description"}), sort_keys=True, default=str)
-    hydro_digests: dict[str, str] = {}
+    file_digests: dict[str, str] = {}
     cases = []
     for i, row in enumerate(x):
         values = tuple((n, float(v)) for n, v in zip(names, row))
@@ -369,7 +369,7 @@ def study_cases(study: Study, model_name: str = "simulator") -> list[StudyCase]:
         if model_name == "simulator":
             try:
                 v, sea, run = resolve(study, dict(values), vessel)
-                resolved = (_portable_toml(v) + _hydro_digest(v, hydro_digests)
+                resolved = (_portable_toml(v) + _input_files_digest(v, file_digests)
                             + json.dumps(sea.model_dump(), sort_keys=True)
                             + json.dumps(run.model_dump(exclude={"keep_logs"}), sort_keys=True))
             except SesSimError:
@@ -392,7 +392,7 @@ def _portable_toml(vessel: Vessel) -> str:
     return json.dumps(data, sort_keys=True, default=str)
 
 
-def _hydro_digest(vessel: Vessel, known: dict[str, str]) -> str:
+def _input_files_digest(vessel: Vessel, known: dict[str, str]) -> str:
     """SHA-256 of the vessel's hydro file and hull mesh (a file rebuilt in place makes other cases), once per path."""
     paths = [vessel.hydro_path() if vessel.hydro.enabled else None, vessel.mesh_path()]
     digests = []
