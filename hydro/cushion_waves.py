@@ -1,0 +1,633 @@
+"""Waves made by an oscillating uniform pressure on a 2-D strip moving at constant speed.
+
+The water under an SES cushion is pushed down by the oscillating part of the cushion
+pressure, which changes the cushion air volume (docs/cushion_waves.md; Söding's
+"oscillating waves due to cushion pressure oscillations", 2-D flow in vertical
+longitudinal planes between the hulls). This module gives, per unit beam and per unit
+pressure amplitude, the displaced water volume under the strip and its first moment,
+exactly (linear, deep water, ideal flow), plus a stable low-order state-space fit for
+the time domain.
+
+Problem
+-------
+Body frame x forward, moving at speed U ≥ 0 towards +x; the strip is
+x_aft ≤ x ≤ x_fwd, length L = x_fwd − x_aft, centre x_c. Pressure
+p(x, t) = Re{p̂ χ(x) e^{+iω t}}, χ = 1 on the strip, 0 elsewhere (ω is the
+encounter frequency). Linearised, with D/Dt = ∂t − U∂x and φ harmonic in z < 0:
+
+    ρ Dφ/Dt + ρ g ζ + p = 0,      Dζ/Dt = φ_z      on z = 0.
+
+With f̂(k) = ∫ f e^{−ikx} dx and deep water (φ̂_z = |k| φ̂):
+
+    ζ̂(k) = − p̂ χ̂(k) |k| / (ρ D(k)),      D(k) = g|k| − (ω − Uk)².
+
+The displaced volume per unit beam, V̂ = −∫ χ ζ̂ dx, and its moment about x = 0,
+M̂ = −∫ x χ ζ̂ dx, follow by Parseval with χ̂(k) = e^{−ikx_c} S(k),
+S(k) = 2 sin(kL/2)/k:
+
+    V̂/p̂ = (1/2πρ) ∫ |k| S² / D dk,
+    M̂/p̂ = x_c V̂/p̂ + (1/2πρ) ∫ −i |k| S S′ / D dk.
+
+Radiation condition
+-------------------
+The real zeros of D(k) are the free waves (σ = ω − Uk is their earth-frame
+frequency, σ² = g|k|). Causality is imposed by Rayleigh's device: the pressure grows
+like e^{εt} from t = −∞, i.e. ω → ω − iε, ε → 0⁺. Each real root k_j then leaves the
+real axis by Im δk = −2εσ_j/D′(k_j) (D′ = dD/dk), and the Plemelj formula turns the
+integral into a principal value plus ∓iπ times the residue. With τ = Uω/g there are
+four real roots for τ < 1/4 (two with k > 0, behind, two with k < 0) and two (k > 0)
+above; at τ = 1/4 two of them merge and the 2-D response is infinite (the group
+velocity of those waves equals U).
+
+Evaluation
+----------
+Nondimensional (K = kL, Ω = ω√(L/g), F = U/√(gL), τ = ΩF):
+
+    V̂/p̂ = (L/ρg) h(Ω, F),      M̂/p̂ = x_c V̂/p̂ + (L²/ρg) μ(Ω, F).
+
+On each half-line K = ±m the denominator is a quadratic in m,
+−F²(m − r₁)(m − r₂); partial fractions reduce h and μ to the two integrals
+
+    A(r) = ∫₀^∞ (1 − cos m) / (m (m − r)) dm,
+    B(r) = ∫₀^∞ [sin m/m − 2(1 − cos m)/m²] / (m − r) dm,
+
+which are closed-form in the exponential integral E₁ (complex roots) or in the sine
+and cosine integrals Si, Ci plus ±iπ times the residue (real roots on the path, on
+the side the Rayleigh damping puts them). Nothing is integrated numerically: one
+frequency costs a few microseconds and the result is exact to round-off. At U = 0
+it reduces to (q = ω²L/g)
+
+    h = (2/πq) [cos q Ci q + sin q (Si q + π/2) − ln q − γ] − (4i/q) sin²(q/2),
+
+which → 1 (the static depression p/ρg over L) as q → 0 and ≈ −(2/πq)(ln q + γ) −
+(2i/q)(1 − e^{−iq}) for q ≫ 1 (a logarithmic added mass: |V̂/p̂| ~ 2 ln q/(πρω²)).
+
+Limits and signs
+----------------
+- ω → 0 with U > 0 is the steady 2-D pressure-patch wave pattern (wavelength
+  2πU²/g); then h(0, F) = 1 − (2F²/π) f(1/F²), f(a) = −ln a − γ + cos a Ci a +
+  sin a (Si a + π/2), which is negative for F > 0.911 (F² > 0.830): at high Froude number the
+  water under a short patch rises (the depression is carried by the wave behind).
+- Mean power put into the water per unit beam. In the body frame the cushion does
+  work P_c = −(ω/2) Im(V̂/p̂) |p̂|²; in the earth frame the moving patch also does
+  work through its horizontal force, and the total P_e = (|p̂|²/4ρ) Σ_j |k_j| S_j²
+  |σ_j|/|D′_j| ≥ 0 is the energy flux of the radiated waves. Each wave carries
+  body-frame power (ω/σ_j) times its earth-frame flux (wave action), so P_c < 0 is
+  possible at forward speed (the wave with σ_j < 0, k_j ≈ ω/U + √(gk)/U, carries
+  negative energy in the body frame): the water compliance is then not passive,
+  the energy comes from the propulsion. At U = 0, P_c = P_e ≥ 0.
+
+Assumptions: linear, deep water, 2-D (no side leakage of waves; the side hulls are
+not modelled as walls), uniform pressure over the strip, inviscid. See
+docs/cushion_waves.md for the derivation in full.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+from scipy.special import exp1, sici
+
+from .state_space import (_basis, _constrained_lstsq, _realize, _stabilize, _upper_poles,
+                          _weighted_rows)
+
+log = logging.getLogger(__name__)
+
+#: Water density [kg/m^3] and gravity [m/s^2] used when none are given.
+RHO_WATER = 1025.0
+GRAVITY = 9.81
+#: |z| above which e^z E1(z) is summed from its asymptotic series (no overflow).
+_ASYMPTOTIC_Z = 30.0
+#: |r| below which A(r) is taken as A(0) = π/2 (its error O(r ln r) is then below
+#: the round-off of f(r)/r, which grows like 1e-14/|r|).
+_SMALL_ROOT_A = 3e-8
+#: |r| below which B(r) is taken from its expansion −1/2 − (π/2) r (the same balance:
+#: the direct form loses 1e-14/|r|², the expansion O(r² ln r)).
+_SMALL_ROOT_B = 1e-4
+#: |τ − 1/4| below which the 2-D response is treated as singular (NaN).
+TAU_SINGULAR_TOL = 1e-9
+#: Pole relocation iterations of the vector fit.
+VF_ITERATIONS = 40
+
+
+# --------------------------------------------------------------------------
+# The two basic integrals A(r), B(r)
+# --------------------------------------------------------------------------
+
+def _exp_e1(z: np.ndarray) -> np.ndarray:
+    """e^z E₁(z) (principal branch), without overflow for large |z|."""
+    z = np.asarray(z, dtype=complex)
+    out = np.empty_like(z)
+    big = np.abs(z) > _ASYMPTOTIC_Z
+    zs = z[~big]
+    out[~big] = np.exp(zs) * exp1(zs)
+    zb = z[big]
+    # Σ (−1)ⁿ n!/z^{n+1}, n < 30: truncation error ~ 30!/|z|³¹, ≤ 1e-14 relative here.
+    term = 1.0 / zb
+    total = term.copy()
+    for n in range(1, 30):
+        term = term * (-n / zb)
+        total = total + term
+    out[big] = total
+    return out
+
+
+def _g(r: np.ndarray, side: np.ndarray) -> np.ndarray:
+    """G(r) = ∫₀^∞ e^{im}/(m − r) dm.
+
+    ``side`` is 0 for r off the path [0, ∞) and ±1 for a real positive r taken as
+    r ± i0 (Plemelj: PV ± iπ e^{ir}). Off the path, rotating the contour to the
+    positive imaginary axis gives e^{ir}E₁(ir), plus 2πi e^{ir} when r lies in the
+    first quadrant (the rotation sweeps over the pole).
+    """
+    r = np.asarray(r, dtype=complex)
+    side = np.asarray(side)
+    out = np.empty_like(r)
+    on = side != 0
+    zero = (r == 0) & ~on           # G diverges there; A and B use their limits
+    out[zero] = 0.0
+    a = r.real[on]
+    si, ci = sici(a)
+    out[on] = np.exp(1j * a) * (-ci + 1j * (si + np.pi / 2) + 1j * np.pi * side[on])
+    off = ~on & ~zero
+    rr = r[off].copy()
+    # On the positive imaginary axis ir sits on E₁'s cut; G is analytic there, so
+    # step off it into the sector where the formula has no correction.
+    cut = (np.abs(rr.real) <= 1e-13 * np.abs(rr)) & (rr.imag > 0)
+    rr[cut] = rr[cut] - 1e-13 * np.abs(rr[cut])
+    q1 = (rr.real > 0) & (rr.imag > 0)
+    val = _exp_e1(1j * rr)
+    val[q1] = val[q1] + 2j * np.pi * np.exp(1j * rr[q1])
+    out[off] = val
+    return out
+
+
+def _integrals_ab(r: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A(r) and B(r) of the module docstring, at roots r (side as in :func:`_g`)."""
+    r = np.asarray(r, dtype=complex)
+    side = np.asarray(side)
+    g_plus = _g(r, side)                               # ∫ e^{+im}/(m − r)
+    g_minus = np.conj(_g(np.conj(r), -side))           # ∫ e^{−im}/(m − r)
+    c_int = 0.5 * (g_plus + g_minus)                   # ∫ cos m/(m − r)
+    s_int = (g_plus - g_minus) / 2j                    # ∫ sin m/(m − r)
+    zero = r == 0
+    rs = np.where(zero, 1.0, r)
+    # f(r) = ∫ (1 − cos m)(1/(m − r) − 1/m) dm = −Log(−r) − γ − ∫ cos m/(m − r);
+    # for r = a ± i0, Log(−r) = ln a ∓ iπ.
+    log_minus_r = np.where(side != 0, np.log(np.abs(rs)) - 1j * np.pi * side, np.log(-rs))
+    f = -log_minus_r - np.euler_gamma - c_int
+    # A(0) = ∫(1 − cos m)/m² = π/2, and A(r) = π/2 + O(r ln r).
+    a_int = np.where(np.abs(r) < _SMALL_ROOT_A, np.pi / 2, f / rs)
+    b_int = (s_int - 2.0 * a_int + np.pi / 2) / rs
+    small = np.abs(r) < _SMALL_ROOT_B                    # B(0) = −1/2, B′(0) = −π/2
+    b_int = np.where(small, -0.5 - 0.5 * np.pi * r, b_int)
+    return a_int, b_int
+
+
+def _half_line_roots(omega_nd: np.ndarray, froude: np.ndarray, s: int):
+    """Roots r₁, r₂ of −D̃ on the half-line K = s·m, and the side of each.
+
+    D̃ = m − (Ω − sFm)² = −F²(m − r₁)(m − r₂). A real positive root is displaced
+    by the Rayleigh damping (Ω → Ω − iε) to Im δm = −2εσ/(1 + 2sFσ), σ = Ω − sFm.
+    """
+    b = 1.0 + 2.0 * s * omega_nd * froude
+    f2 = froude**2
+    disc = b * b - 4.0 * f2 * omega_nd**2               # = 1 + 4sτ
+    sq = np.sqrt(np.abs(disc))
+    real = disc >= 0
+    r_big = np.where(real, (b + sq) / (2 * f2), (b + 1j * sq) / (2 * f2)).astype(complex)
+    # Product of the roots is Ω²/F²: the small one without cancellation.
+    r_small = np.where(real, omega_nd**2 / (f2 * np.where(r_big == 0, 1.0, r_big)),
+                       np.conj(r_big))
+    sides = []
+    for root in (r_big, r_small):
+        sig = omega_nd - s * froude * root.real
+        on_path = real & (root.real > 0) & (sig != 0)
+        sides.append(np.where(on_path, -np.sign(sig * (1.0 + 2.0 * s * froude * sig)), 0)
+                     .astype(int))
+    return r_big, r_small, sides[0], sides[1]
+
+
+def nondimensional_response(omega_nd, froude) -> tuple[np.ndarray, np.ndarray]:
+    """h(Ω, F) and μ(Ω, F) of the module docstring.
+
+    Parameters
+    ----------
+    omega_nd : array_like
+        Ω = ω √(L/g) ≥ 0 (encounter frequency made nondimensional by the strip length).
+    froude : array_like
+        F = U/√(gL) ≥ 0; broadcast against ``omega_nd``.
+
+    Returns
+    -------
+    h : complex ndarray
+        Displaced volume per unit beam, per unit pressure, in units of L/(ρg).
+    mu : complex ndarray
+        Its moment about the strip centre, in units of L²/(ρg). NaN where
+        τ = ΩF is within ``TAU_SINGULAR_TOL`` of 1/4 (the 2-D response is infinite).
+    """
+    om, fr = np.broadcast_arrays(np.asarray(omega_nd, float), np.asarray(froude, float))
+    if np.any(om < 0) or np.any(fr < 0) or not (np.all(np.isfinite(om)) and np.all(np.isfinite(fr))):
+        raise ValueError("omega_nd and froude must be finite and ≥ 0")
+    om, fr = om.ravel(), fr.ravel()
+    h = np.zeros(om.shape, complex)
+    mu = np.zeros(om.shape, complex)
+    still = fr == 0
+    if np.any(still):
+        # D̃ = m − Ω² on both half-lines; the root Ω² is taken as Ω² − i0 (σ = Ω > 0).
+        q = om[still] ** 2
+        a_int, _ = _integrals_ab(q, np.where(q > 0, -1, 0))
+        h[still] = (2.0 / np.pi) * a_int
+    mv = ~still
+    if np.any(mv):
+        o, f = om[mv], fr[mv]
+        hv = np.zeros(o.shape, complex)
+        mu_v = np.zeros(o.shape, complex)
+        for s in (1, -1):
+            r1, r2, s1, s2 = _half_line_roots(o, f, s)
+            a1, b1 = _integrals_ab(r1, s1)
+            a2, b2 = _integrals_ab(r2, s2)
+            den = f**2 * (r1 - r2)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                hv += -2.0 * (a1 - a2) / den
+                mu_v += 1j * s * (b1 - b2) / den
+        bad = np.abs(o * f - 0.25) < TAU_SINGULAR_TOL
+        hv[bad] = np.nan
+        mu_v[bad] = np.nan
+        h[mv] = hv / (2 * np.pi)
+        mu[mv] = mu_v / (2 * np.pi)
+    shape = np.broadcast(np.asarray(omega_nd), np.asarray(froude)).shape
+    return h.reshape(shape), mu.reshape(shape)
+
+
+# --------------------------------------------------------------------------
+# Dimensional transfer functions
+# --------------------------------------------------------------------------
+
+def _check_strip(x_aft_m: float, x_fwd_m: float) -> float:
+    length = float(x_fwd_m) - float(x_aft_m)
+    if not (np.isfinite(length) and length > 0):
+        raise ValueError(f"strip needs x_aft_m < x_fwd_m, got {x_aft_m} and {x_fwd_m}")
+    return length
+
+
+def volume_transfer(omega_e_rad_s, speed_m_s, x_aft_m: float, x_fwd_m: float, *,
+                    rho: float = RHO_WATER, g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
+    """Displaced water volume and its moment under an oscillating pressure strip.
+
+    Parameters
+    ----------
+    omega_e_rad_s : array_like
+        Encounter frequencies ω ≥ 0 [rad/s].
+    speed_m_s : array_like
+        Forward speed U ≥ 0 [m/s]; broadcast against ``omega_e_rad_s``.
+    x_aft_m, x_fwd_m : float
+        Strip ends in the body frame [m] (x forward), x_aft_m < x_fwd_m.
+    rho : float
+        Water density [kg/m^3].
+    g : float
+        Gravity [m/s^2].
+
+    Returns
+    -------
+    volume : complex ndarray
+        V̂/p̂ = −∫ ζ̂ dx / p̂ over the strip [m^2/Pa per unit beam] (e^{+iωt}):
+        L/(ρg) in the static limit. Multiply by the cushion beam for the 3-D
+        volume (the 2-D assumption).
+    moment : complex ndarray
+        M̂/p̂ = −∫ x ζ̂ dx / p̂ about x = 0 [m^3/Pa per unit beam]; the pitch part
+        of the volume change (a depression aft gives a negative moment).
+    """
+    length = _check_strip(x_aft_m, x_fwd_m)
+    x_c = 0.5 * (float(x_aft_m) + float(x_fwd_m))
+    w = np.asarray(omega_e_rad_s, float)
+    u = np.asarray(speed_m_s, float)
+    h, mu = nondimensional_response(w * np.sqrt(length / g), u / np.sqrt(g * length))
+    scale = length / (rho * g)
+    volume = scale * h
+    return volume, x_c * volume + length * scale * mu
+
+
+def steady_volume(speed_m_s, x_aft_m: float, x_fwd_m: float, *, rho: float = RHO_WATER,
+                  g: float = GRAVITY) -> np.ndarray:
+    """Zero-frequency (steady) displaced volume per unit beam and pressure [m^2/Pa].
+
+    Closed form h(0, F) = 1 − (2F²/π) f(1/F²) (module docstring), independent of the
+    general evaluation; L/(ρg) at U = 0, negative for F = U/√(gL) > 0.911.
+    """
+    length = _check_strip(x_aft_m, x_fwd_m)
+    f2 = np.asarray(speed_m_s, float) ** 2 / (g * length)
+    out = np.ones(f2.shape)
+    mv = f2 > 0
+    a = 1.0 / f2[mv]
+    si, ci = sici(a)
+    f = -np.log(a) - np.euler_gamma + np.cos(a) * ci + np.sin(a) * (si + np.pi / 2)
+    out[mv] = 1.0 - (2.0 * f2[mv] / np.pi) * f
+    return out * length / (rho * g)
+
+
+def wave_roots(omega_e_rad_s: float, speed_m_s: float, g: float = GRAVITY) -> np.ndarray:
+    """Real wavenumbers k [rad/m] of the free waves, g|k| = (ω − Uk)², for ω > 0.
+
+    Four for τ = Uω/g < 1/4 (two if U = 0), two above. Sorted ascending.
+    """
+    w, u = float(omega_e_rad_s), float(speed_m_s)
+    if w <= 0:
+        raise ValueError("wave_roots needs ω > 0")
+    if u == 0:
+        return np.array([-w * w / g, w * w / g])
+    roots = []
+    for s in (1, -1):                                  # k = s m, m > 0
+        coef = [u * u, -(2 * s * w * u + g), w * w]
+        for m in np.roots(coef):
+            if abs(m.imag) <= 1e-12 * abs(m) and m.real > 0:
+                roots.append(s * m.real)
+    return np.sort(np.array(roots))
+
+
+def wave_power(omega_e_rad_s, speed_m_s, x_aft_m: float, x_fwd_m: float, *,
+               rho: float = RHO_WATER, g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
+    """Mean power into the water per unit beam and per |p̂|², from the radiated waves.
+
+    Parameters
+    ----------
+    omega_e_rad_s, speed_m_s : array_like
+        As in :func:`volume_transfer` (ω > 0).
+    x_aft_m, x_fwd_m, rho, g : float
+        As in :func:`volume_transfer`.
+
+    Returns
+    -------
+    earth : ndarray
+        Σ_j of the energy fluxes ½ρg|a_j|²|c′_j| of the wave trains (c′ their group
+        velocity relative to the strip) [W/m per Pa²]; ≥ 0: the total work of the
+        moving, oscillating patch in the earth frame.
+    cushion : ndarray
+        Σ_j (ω/σ_j) × the same fluxes (wave action), σ_j = ω − Uk_j: the work of the
+        pressure on the displaced volume, which equals −(ω/2) Im(V̂/p̂). Negative at
+        some frequencies at forward speed (see the module docstring).
+    """
+    length = _check_strip(x_aft_m, x_fwd_m)
+    w, u = np.broadcast_arrays(np.asarray(omega_e_rad_s, float), np.asarray(speed_m_s, float))
+    earth = np.zeros(w.shape)
+    cushion = np.zeros(w.shape)
+    for idx in np.ndindex(w.shape):
+        for k in wave_roots(w[idx], u[idx], g):
+            sigma = w[idx] - u[idx] * k
+            d_prime = g * np.sign(k) + 2.0 * u[idx] * sigma   # dD/dk
+            s2 = (2.0 * np.sin(0.5 * k * length) / k) ** 2
+            flux = abs(k) * s2 * abs(sigma) / (4.0 * rho * abs(d_prime))
+            earth[idx] += flux
+            cushion[idx] += w[idx] / sigma * flux
+    return earth, cushion
+
+
+# --------------------------------------------------------------------------
+# State-space fit
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class PatchStateSpace:
+    """Realisation V(t) = C x + D p, ẋ = A x + B p of a fitted transfer function.
+
+    Attributes
+    ----------
+    a : (n, n) float64 array
+        State matrix [1/s] (block diagonal: real poles, 2×2 blocks for pairs).
+    b : (n,) float64 array
+        Input vector (pressure [Pa] to states).
+    c : (n,) float64 array
+        Output vector (states to the output, e.g. m^2 per unit beam).
+    d : float
+        Feed-through [output/Pa]; 0 (the response vanishes at high frequency).
+    dc_value : float
+        Value the fit matches at ω = 0 [output/Pa] (to round-off).
+    omega_fit : (m,) array
+        Frequencies fitted [rad/s].
+    max_rel_error : float
+        max |fit − data| / max |data| over ``omega_fit``.
+    rms_rel_error : float
+        RMS |fit − data| / max |data| over ``omega_fit``.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: float
+    dc_value: float
+    omega_fit: np.ndarray
+    max_rel_error: float
+    rms_rel_error: float
+
+    @property
+    def order(self) -> int:
+        """Number of states."""
+        return int(self.b.size)
+
+    @property
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of ``a`` [rad/s]."""
+        return np.linalg.eigvals(self.a)
+
+    def response(self, omega_rad_s) -> np.ndarray:
+        """C (iωI − A)⁻¹ B + D at the given frequencies [output/Pa]."""
+        w = np.atleast_1d(np.asarray(omega_rad_s, float))
+        eye = np.eye(self.order)
+        out = np.array([self.c @ np.linalg.solve(1j * wk * eye - self.a, self.b) for wk in w])
+        return out.reshape(np.shape(omega_rad_s)) + self.d
+
+    def __post_init__(self) -> None:
+        if self.order and np.max(self.poles.real) >= 0:
+            raise ValueError("fitted realisation is not stable")
+
+
+def _vf_poles(s: np.ndarray, y: np.ndarray, order: int, weight: np.ndarray) -> np.ndarray:
+    """Vector fitting (Gustavsen & Semlyen 1999) pole relocation for a strictly proper fit.
+
+    Starting poles: lightly damped pairs spread over the band (plus one real pole
+    for odd orders), as in :mod:`ses_sim.hydro.state_space`.
+    """
+    w = np.abs(s[s != 0])
+    beta = np.linspace(w.min(), w.max(), order // 2 + 2)[1:-1]
+    poles = list(-0.01 * beta + 1j * beta)
+    if order % 2:
+        poles.append(complex(-w.max() / 2, 0.0))
+    poles = np.array(poles, dtype=complex)
+    for _ in range(VF_ITERATIONS):
+        phi = _basis(s, poles)
+        n = phi.shape[1]
+        # σ(s) y ≈ Σ c φ, σ = 1 + Σ c̃ φ (Sanathanan–Koerner linearisation).
+        r, rhs = _weighted_rows(np.hstack([phi, -y[:, None] * phi]), y, weight, weight)
+        x = np.linalg.lstsq(r, rhs, rcond=None)[0]
+        a, b = _realize(poles)
+        new = _upper_poles(_stabilize(np.linalg.eigvals(a - np.outer(b, x[n:]))))
+        done = new.size == poles.size and np.allclose(np.sort_complex(new), np.sort_complex(poles),
+                                                      rtol=1e-9, atol=0)
+        poles = new
+        if done:
+            break
+    return poles
+
+
+def fit_state_space(omega_rad_s, response, dc_value: float, *, order: int | None = None,
+                    tolerance: float = 0.02, max_order: int = 24) -> PatchStateSpace:
+    """Stable rational fit of a transfer function, with its DC value imposed exactly.
+
+    Parameters
+    ----------
+    omega_rad_s : (m,) array_like
+        Fit frequencies [rad/s], > 0 (the band the caller cares about).
+    response : (m,) complex array_like
+        Transfer function there [output/Pa], e^{+iωt} (e.g. from :func:`volume_transfer`).
+    dc_value : float
+        Value at ω = 0 (e.g. :func:`steady_volume`); imposed as a linear equality on
+        the residues, so the fit matches it to round-off.
+    order : int, optional
+        Number of states. If omitted, even orders 2, 4, ... ``max_order`` are tried and
+        the first with max relative error ≤ ``tolerance`` is kept (else the best).
+    tolerance : float
+        Target max |fit − data| / max |data| over the band.
+    max_order : int
+        Largest order tried.
+
+    Returns
+    -------
+    PatchStateSpace
+        Strictly proper (D = 0), poles in the open left half-plane.
+
+    Notes
+    -----
+    Vector fitting with the partial-fraction basis, realisation and constrained
+    least squares of :mod:`ses_sim.hydro.state_space` (its radiation fit imposes
+    K(0) = 0, this one K(0) = ``dc_value``, so its ``_vector_fit`` is not reused
+    as is). Rational functions suit the response at speed (for ``ses35`` at 50 kn
+    over 1–20 rad/s, 10 states fit it to 2 %, 16 to 1e-5); at low speed the response carries
+    the chirp e^{−iω²L/g} of the waves from the two strip ends, which needs many
+    more states (U = 0 over 1–20 rad/s: no fit below 6 % with 20 states). Between
+    0 and the band the fit is an interpolation: for U > 0 the exact 2-D response is singular at τ = Uω/g = 1/4,
+    which no rational fit follows.
+    """
+    w = np.asarray(omega_rad_s, float)
+    y = np.asarray(response, complex)
+    if w.ndim != 1 or w.shape != y.shape or w.size < 4:
+        raise ValueError("omega_rad_s and response must be 1-D, same length, ≥ 4 points")
+    if np.any(w <= 0) or not np.all(np.isfinite(y)):
+        raise ValueError("fit frequencies must be > 0 and the response finite")
+    scale = float(np.max(np.abs(y)))
+    yn, dcn = y / scale, float(dc_value) / scale
+    s = 1j * w
+    weight = np.ones(w.size)
+    # The DC point takes part in the pole relocation (one more row), so that the
+    # poles can bridge the gap between ω = 0 and the band; the final residues then
+    # meet it exactly.
+    s_vf = np.concatenate([[0j], s])
+    y_vf = np.concatenate([[dcn], yn])
+    w_vf = np.concatenate([[1.0], weight])
+    orders = [order] if order is not None else list(range(2, max_order + 1, 2))
+    best = None
+    for n in orders:
+        poles = _vf_poles(s_vf, y_vf, n, w_vf)
+        phi = _basis(s, poles)
+        r, rhs = _weighted_rows(phi, yn, weight, weight)
+        g0 = _basis(np.array([0j]), poles)[0].real[None, :]
+        coef = _constrained_lstsq(r, rhs, g0, None, np.array([dcn]))
+        fit = phi @ coef
+        err = np.abs(fit - yn)
+        cand = (float(np.max(err)), float(np.sqrt(np.mean(err**2))), poles, coef)
+        if best is None or cand[0] < best[0]:
+            best = cand
+        if cand[0] <= tolerance:
+            best = cand
+            break
+    max_err, rms_err, poles, coef = best
+    a, b = _realize(poles)
+    ss = PatchStateSpace(a=a, b=b, c=coef * scale, d=0.0, dc_value=float(dc_value),
+                         omega_fit=w.copy(), max_rel_error=max_err, rms_rel_error=rms_err)
+    if max_err > tolerance:
+        log.warning("cushion-wave fit: order %d reaches max relative error %.3g > %.3g",
+                    ss.order, max_err, tolerance)
+    else:
+        log.info("cushion-wave fit: order %d, max relative error %.3g", ss.order, max_err)
+    return ss
+
+
+# --------------------------------------------------------------------------
+# Dataset
+# --------------------------------------------------------------------------
+
+def _split_complex(ds: xr.Dataset) -> xr.Dataset:
+    """Complex variables as real and imaginary parts along ``complex`` (``re``, ``im``)."""
+    out = ds.copy()
+    for name in list(out.data_vars):
+        da = out[name]
+        if np.iscomplexobj(da.values):
+            out[name] = xr.concat([da.real, da.imag], dim="complex").assign_attrs(da.attrs)
+    return out.assign_coords(complex=("complex", ["re", "im"]))
+
+
+def cushion_wave_dataset(omega_e_rad_s, speeds_m_s, x_aft_m: float, x_fwd_m: float, *,
+                         beam_m: float | None = None, rho: float = RHO_WATER,
+                         g: float = GRAVITY) -> xr.Dataset:
+    """The transfer functions, their limits and the wave power, on named dims.
+
+    Parameters
+    ----------
+    omega_e_rad_s : (m,) array_like
+        Encounter frequencies [rad/s], ≥ 0.
+    speeds_m_s : (n,) array_like
+        Forward speeds [m/s], ≥ 0.
+    x_aft_m, x_fwd_m : float
+        Strip (cushion) ends in the body frame [m].
+    beam_m : float, optional
+        Cushion beam [m]; if given, the 3-D volume ``volume_3d`` = beam × the 2-D one
+        is added (Söding's 2-D assumption).
+    rho, g : float
+        Water density [kg/m^3] and gravity [m/s^2].
+
+    Returns
+    -------
+    xarray.Dataset
+        Dims ``speed``, ``omega_e`` and ``complex`` (``re``, ``im``). Variables
+        ``volume`` [m^2/Pa] and ``moment`` [m^3/Pa] per unit beam (e^{+iωt}),
+        ``quasi_static_volume`` L/(ρg), ``steady_volume`` (ω = 0 at each speed),
+        ``tau`` = Uω/g, ``power_earth`` and ``power_cushion`` [W/m/Pa²] (NaN at ω = 0).
+    """
+    length = _check_strip(x_aft_m, x_fwd_m)
+    w = np.atleast_1d(np.asarray(omega_e_rad_s, float))
+    u = np.atleast_1d(np.asarray(speeds_m_s, float))
+    vol, mom = volume_transfer(w[None, :], u[:, None], x_aft_m, x_fwd_m, rho=rho, g=g)
+    p_earth = np.full(vol.shape, np.nan)
+    p_cush = np.full(vol.shape, np.nan)
+    pos = w > 0
+    if np.any(pos):
+        pe, pc = wave_power(w[None, pos], u[:, None], x_aft_m, x_fwd_m, rho=rho, g=g)
+        p_earth[:, pos], p_cush[:, pos] = pe, pc
+    dims = ("speed", "omega_e")
+    ds = xr.Dataset(
+        {"volume": (dims, vol, {"units": "m^2/Pa", "long_name": "displaced water volume per "
+                                "unit beam and unit pressure, -int zeta dx / p"}),
+         "moment": (dims, mom, {"units": "m^3/Pa", "long_name": "its moment about x = 0, "
+                                "-int x zeta dx / p (x forward)"}),
+         "steady_volume": (("speed",), steady_volume(u, x_aft_m, x_fwd_m, rho=rho, g=g),
+                           {"units": "m^2/Pa", "long_name": "volume at omega_e = 0"}),
+         "tau": (dims, u[:, None] * w[None, :] / g, {"units": "1", "long_name": "U omega_e / g"}),
+         "power_earth": (dims, p_earth, {"units": "W/m/Pa^2", "long_name": "radiated wave "
+                                         "energy flux (earth frame) per |p|^2, >= 0"}),
+         "power_cushion": (dims, p_cush, {"units": "W/m/Pa^2", "long_name": "work of the "
+                                          "pressure on the volume per |p|^2, -(w/2) Im volume"})},
+        coords={"omega_e": ("omega_e", w, {"units": "rad/s"}),
+                "speed": ("speed", u, {"units": "m/s"})},
+        attrs={"complex_convention": "exp(+i omega t)", "x_aft_m": float(x_aft_m),
+               "x_fwd_m": float(x_fwd_m), "length_m": length, "rho": rho, "g": g,
+               "quasi_static_volume": length / (rho * g),
+               "model": "2-D linear deep-water pressure strip, Rayleigh radiation condition "
+                        "(docs/cushion_waves.md)"})
+    ds["quasi_static_volume"] = xr.DataArray(length / (rho * g), attrs={"units": "m^2/Pa"})
+    if beam_m is not None:
+        ds["volume_3d"] = (dims, float(beam_m) * vol, {"units": "m^3/Pa",
+                                                       "long_name": "beam x volume"})
+        ds.attrs["beam_m"] = float(beam_m)
+    return _split_complex(ds)
