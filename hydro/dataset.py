@@ -28,6 +28,9 @@ _NC_ENGINE = "netcdf4"  # h5netcdf needs h5py, which is not installed here
 # Units per DOF pair: influenced (force or moment) over radiating (metre or radian).
 _FORCE = {"Heave": "N", "Pitch": "N m", "Surge": "N", "Sway": "N", "Roll": "N m", "Yaw": "N m"}
 _MOTION = {"Heave": "m", "Pitch": "rad", "Surge": "m", "Sway": "m", "Roll": "rad", "Yaw": "rad"}
+# Any other DOF is a generalized mode of the water surface (ses_sim.hydro.cushion_modes):
+# a dimensionless shape times an amplitude in m, whose generalized force is in N.
+_MODE_FORCE, _MODE_MOTION = "N", "m"
 
 _LONG_NAMES = {
     "added_mass": "added mass (pitch positive bow down)",
@@ -58,7 +61,7 @@ def pair_units(kind: str, influenced: str, radiating: str) -> str:
         For example ``"N m s^2/rad"`` for the Pitch-Pitch added mass and
         ``"N/(m/s)/s"`` for the Heave-Heave kernel.
     """
-    force, motion = _FORCE[influenced], _MOTION[radiating]
+    force, motion = _FORCE.get(influenced, _MODE_FORCE), _MOTION.get(radiating, _MODE_MOTION)
     if kind == "kernel":
         # K(t) multiplies a velocity inside a time integral.
         return f"{force}/({motion}/s)/s"
@@ -78,8 +81,8 @@ def _set_var_attrs(ds: xr.Dataset) -> xr.Dataset:
         "added_mass_inf": _matrix_units("added_mass", dofs),
         "radiation_damping": _matrix_units("radiation_damping", dofs),
         "hydrostatic_stiffness": _matrix_units("hydrostatic_stiffness", dofs),
-        "excitation": "; ".join(f"{d}: {_FORCE[d]}/m" for d in dofs),
-        "froude_krylov": "; ".join(f"{d}: {_FORCE[d]}/m" for d in dofs),
+        "excitation": "; ".join(f"{d}: {_FORCE.get(d, _MODE_FORCE)}/m" for d in dofs),
+        "froude_krylov": "; ".join(f"{d}: {_FORCE.get(d, _MODE_FORCE)}/m" for d in dofs),
         "displaced_volume": "m^3",
     }
     for name in ds.data_vars:

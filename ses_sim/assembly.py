@@ -214,11 +214,16 @@ class Layout:
 
     @staticmethod
     def _signal_args(stage: Stage) -> list[str]:
-        return [a for a in stage.args if not a.startswith(("p.", "P@", "W@", "rt.", "offset."))]
+        names = [n for a in stage.args for n in (a if isinstance(a, tuple) else (a,))]
+        return [a for a in names if not a.startswith(("p.", "P@", "W@", "rt.", "offset."))]
 
 
 # --- code generation -------------------------------------------------------------
-def _arg_code(layout: Layout, sub: Subsystem, arg: str, constants: dict[tuple[int, ...], str]) -> str:
+def _arg_code(layout: Layout, sub: Subsystem, arg: str | tuple[str, ...],
+              constants: dict[tuple[int, ...], str]) -> str:
+    if isinstance(arg, tuple):
+        # a vector of signals, however many (one per DOF of a generalized body): a numba tuple
+        return "(" + "".join(f"{_ident(a)}, " for a in arg) + ")"
     if arg.startswith(("p.", "P@")):
         m = re.fullmatch(r"(?:p\.|P@)(\w+)(?:\[(\d+)\])?", arg)
         if m is None or f"{sub.name}.{m.group(1)}" not in layout.parameter_offsets:

@@ -16,6 +16,7 @@ import logging
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 import xarray as xr
@@ -153,8 +154,8 @@ def check_hydro_matches(ds: xr.Dataset, vessel: Vessel, equilibrium: Equilibrium
         )
 
 
-def excitation_at(data: xr.Dataset, omega: np.ndarray) -> np.ndarray:
-    """Excitation per unit amplitude at wave frequencies ``omega``, shape (n, 2), complex.
+def excitation_at(data: xr.Dataset, omega: np.ndarray, dofs: Sequence[str] = DOFS) -> np.ndarray:
+    """Excitation per unit amplitude at wave frequencies ``omega``, shape (n, len(dofs)), complex.
 
     Interpolated linearly in magnitude and unwrapped phase: referenced at x = 0, the
     phase of a long hull's excitation turns by up to a few radians per BEM frequency
@@ -163,10 +164,10 @@ def excitation_at(data: xr.Dataset, omega: np.ndarray) -> np.ndarray:
     spectrum at the BEM range, so this only matters below the first BEM frequency,
     where the force tends to its hydrostatic limit smoothly.
     """
-    exc = data["excitation"].sel(influenced_dof=list(DOFS)).transpose("omega", "influenced_dof")
+    exc = data["excitation"].sel(influenced_dof=list(dofs)).transpose("omega", "influenced_dof")
     w = exc["omega"].values
-    out = np.empty((omega.size, len(DOFS)), dtype=complex)
-    for j in range(len(DOFS)):
+    out = np.empty((omega.size, len(dofs)), dtype=complex)
+    for j in range(len(dofs)):
         x = exc.values[:, j]
         magnitude = np.interp(omega, w, np.abs(x))
         phase = np.interp(omega, w, np.unwrap(np.angle(x)))

@@ -84,11 +84,13 @@ class Stage:
     * ``"rt.NAME"``: a run-time argument of the right-hand side: ``y``, ``dy``,
       ``memory_history``, ``h_mem``, ``radiation_ss``;
     * ``"offset.NAME"``: the index in ``y`` of the subsystem's state NAME;
+    * a tuple of signal names: one argument, the tuple of their values (a vector of
+      signals whose length comes from the configuration, e.g. one per DOF);
     * any other string: a signal.
     """
 
     kernel: Callable
-    args: tuple[str, ...]
+    args: tuple[str | tuple[str, ...], ...]
     outputs: tuple[str, ...]
 
 

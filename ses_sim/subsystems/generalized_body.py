@@ -1,0 +1,170 @@
+"""A body with generalized DOFs: rigid motions and the water-surface modes inside its cushions.
+
+The Cummins equation of every DOF of a coupled BEM solve
+(:mod:`ses_sim.hydro.cushion_modes`): the rigid heave, roll and pitch of an air-cushion
+supported structure and the generalized modes of its inner water surface, which are
+massless but carry the water's added mass (docs/model.md, "Cushion modes"):
+
+``(M + A∞) q̈ = F_exc(t) − C_hs q − ∫₀ᵗ K(t−τ) q̇(τ) dτ + Σ_c (p_c − p_c0) v_c``
+
+``C_hs`` is the hydrostatic stiffness of the walls and of the modes (ρg∫f_i f_j dS);
+the air term is each cushion's contribution to the summed signal ``force_<state>``
+(:mod:`ses_sim.subsystems.closed_cushion`); the memory is the direct convolution of
+the integrator with the kernels of the coupled ``B(ω)``. A DOF's force and
+acceleration are each one stage over a tuple of signals, so the number of modes comes
+from the data, not from the code.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, WaveTerm, kernel
+
+#: names and units of the rigid DOFs, by the BEM's DOF name
+RIGID = {
+    "Heave": ("heave", "m", "heave_velocity", "m/s", "up positive"),
+    "Roll": ("roll", "rad", "roll_rate", "rad/s", "port side up positive"),
+    "Pitch": ("pitch", "rad", "pitch_rate", "rad/s", "bow down positive"),
+}
+#: the run stops when a rigid motion leaves this range [m or rad]
+MAX_MOTION = {"Heave": 5.0, "Roll": 0.5, "Pitch": 0.5}
+
+
+def dof_states(dof: str) -> tuple[str, str]:
+    """The position and velocity state names of a DOF of the BEM data."""
+    if dof in RIGID:
+        return RIGID[dof][0], RIGID[dof][2]
+    return f"mode_{dof}", f"mode_{dof}_rate"
+
+
+def acceleration_signal(dof: str) -> str:
+    position, _ = dof_states(dof)
+    return f"{position}_acceleration"
+
+
+def force_sum(dof: str) -> str:
+    """The summed generalized force on a DOF [N, N m]; other subsystems contribute to it."""
+    return f"force_{dof_states(dof)[0]}"
+
+
+@kernel
+def row_dot(P, offset: int, values) -> float:
+    """``Σ_j P[offset + j] values[j]``: one row of a matrix times a vector of signals."""
+    acc = 0.0
+    for j in range(len(values)):
+        acc += P[offset + j] * values[j]
+    return acc
+
+
+@kernel
+def restoring_force(P, offset: int, positions) -> float:
+    """Hydrostatic force of one DOF, ``−Σ_j C_kj q_j`` [N, N m]."""
+    return -row_dot(P, offset, positions)
+
+
+@kernel
+def memory_force(memory_history, index: float, h_mem: float, P, offset: int, velocities) -> float:
+    """Radiation memory of one DOF, ``−∫ K_kj q̇_j``: the integrator's history sum closed by this stage's
+    velocities with weight ``h_mem`` (as :func:`ses_sim.subsystems.radiation.radiation_force` does)."""
+    return -(memory_history[int(index)] + h_mem * row_dot(P, offset, velocities))
+
+
+class GeneralizedBody(Subsystem):
+    """The rigid body and the cushion modes of a coupled BEM dataset.
+
+    Parameters
+    ----------
+    data : xarray.Dataset
+        From :func:`ses_sim.hydro.cushion_modes.solve_cushion_modes` (or
+        :func:`~ses_sim.hydro.cushion_modes.select_modes`,
+        :func:`~ses_sim.hydro.cushion_modes.without_modes`): ``mass``,
+        ``added_mass_inf``, ``hydrostatic_stiffness`` over its DOFs.
+    kernel_at_zero : (n, n) array
+        K(0) of the coupled kernels, for the memory's closing term [N s/m ...].
+    """
+
+    name = "body"
+
+    def __init__(self, data: xr.Dataset, kernel_at_zero: np.ndarray) -> None:
+        super().__init__(None)
+        self.dofs = tuple(str(d) for d in data.radiating_dof.values)
+        n = len(self.dofs)
+        dims = ("influenced_dof", "radiating_dof")
+        total = (data["mass"] + data["added_mass_inf"]).transpose(*dims).values
+        self.minv = np.linalg.inv(total)
+        self.stiffness = data["hydrostatic_stiffness"].transpose(*dims).values
+        self.kernel_at_zero = np.asarray(kernel_at_zero, dtype=float).reshape(n, n)
+        self.dof_velocities = tuple(dof_states(d)[1] for d in self.dofs)
+
+    @property
+    def positions(self) -> tuple[str, ...]:
+        return tuple(dof_states(d)[0] for d in self.dofs)
+
+    def states(self):
+        out = []
+        for d in self.dofs:
+            position, velocity = dof_states(d)
+            units, rate_units, sense = (RIGID[d][1], RIGID[d][3], RIGID[d][4]) if d in RIGID else (
+                "m", "m/s", "amplitude of the water-surface mode, up positive")
+            out.append(State(position, units, f"{d} {sense}", velocity))
+            out.append(State(velocity, rate_units, f"rate of {position}", acceleration_signal(d)))
+        return tuple(out)
+
+    def parameters(self):
+        out = {}
+        for k, d in enumerate(self.dofs):
+            out[f"minv_{k}"] = self.minv[k]
+            out[f"stiffness_{k}"] = self.stiffness[k]
+            out[f"k0_{k}"] = self.kernel_at_zero[k]
+            out[f"index_{k}"] = float(k)
+        return out
+
+    def stages(self):
+        positions = self.positions
+        velocities = self.dof_velocities
+        forces = tuple(force_sum(d) for d in self.dofs)
+        out = []
+        for k, d in enumerate(self.dofs):
+            position = dof_states(d)[0]
+            out.append(Stage(restoring_force, (f"P@stiffness_{k}", positions), (f"f_hydrostatic_{position}",)))
+            out.append(Stage(memory_force, ("rt.memory_history", f"p.index_{k}", "rt.h_mem", f"P@k0_{k}",
+                                            velocities), (f"f_radiation_{position}",)))
+            out.append(Stage(row_dot, (f"P@minv_{k}", forces), (acceleration_signal(d),)))
+        return tuple(out)
+
+    def sums(self):
+        return tuple(force_sum(d) for d in self.dofs)
+
+    def contributions(self):
+        out = []
+        for d in self.dofs:
+            position = dof_states(d)[0]
+            out += [Contribution(f"f_excitation_{position}", force_sum(d)),
+                    Contribution(f"f_hydrostatic_{position}", force_sum(d)),
+                    Contribution(f"f_radiation_{position}", force_sum(d))]
+        return tuple(out)
+
+    def wave_terms(self):
+        return (WaveTerm("wave_origin", "elevation", x_m=0.0),) + tuple(
+            WaveTerm(f"f_excitation_{dof_states(d)[0]}", "excitation", dof=k) for k, d in enumerate(self.dofs))
+
+    def channels(self):
+        out = [Channel("wave_origin", "m", "incident wave elevation at the origin", "waves")]
+        for d in self.dofs:
+            position, velocity = dof_states(d)
+            panel = "motions" if d in RIGID else "modes"
+            units = RIGID[d][1] if d in RIGID else "m"
+            out.append(Channel(position, units, f"{d} from rest", panel))
+            if d in RIGID:
+                out.append(Channel(acceleration_signal(d), units + "/s^2", f"{d} acceleration", "accelerations"))
+        return tuple(out)
+
+    def panels(self):
+        return {"modes": "water-surface modes inside the cushions"}
+
+    def limits(self):
+        return tuple(Limit(RIGID[d][0], f"the {RIGID[d][0]} left the physical range (|{RIGID[d][0]}| > "
+                                        f"{MAX_MOTION[d]:g}): a smaller sea", max_abs=MAX_MOTION[d])
+                     for d in self.dofs if d in RIGID)

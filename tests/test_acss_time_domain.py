@@ -1,0 +1,153 @@
+"""The air-cushion supported barge of Pinkster et al. (1998) in the time domain, with its cushion modes.
+
+The coupled walls-and-lid BEM data (:mod:`ses_sim.hydro.cushion_modes`) run through the
+project's subsystem layout and Runge–Kutta loop (:mod:`ses_sim.acss`): a generalized body
+with a piston and cosine modes of the inner water, and a closed adiabatic cushion.
+Checked here:
+
+- free decays: heave, pitch and roll natural frequencies within 5 % of Table I, one and
+  two cushions (two-cushion pitch 4.97 rad/s);
+- the reduction: the modes switched off, the closed cushion is the rigid-surface air
+  spring, whose heave frequency the frequency-domain model gives in closed form;
+- the air budget: the logged volume is the rest volume plus the deck's and the water
+  surface's displacements, summed independently over the lid panels, and the pressure
+  follows the adiabat of the unchanged air mass;
+- small regular head waves against the frequency-domain model of the same data
+  (``response``): heave, pitch and cushion pressure, and the pressure's zero where
+  the wavelength is about the cushion length.
+
+The CI mesh has 0.125 m lid panels; the modes are a piston and cosines up to the 2nd
+order along x and the 1st across (9 DOFs for one cushion, 15 for two). Their kernels
+reproduce the BEM added mass within the Ogilvie error printed (``pytest -s``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ses_sim.acss import acss_model, decay_fit, simulate_acss, static_deflection
+from ses_sim.analysis.harmonics import harmonic_fit, whole_periods
+from ses_sim.hydro import cushion_modes as cm
+from ses_sim.waves import regular
+
+#: Pinkster et al. (1998), Table I [rad/s].
+TABLE_I = {1: {"Heave": 5.00, "Roll": 2.96, "Pitch": 4.33},
+           2: {"Heave": 5.00, "Roll": 2.97, "Pitch": 4.97}}
+OMEGA = np.concatenate([[0.25, 0.5, 0.75, 1.0, 1.5], np.arange(2.0, 7.801, 0.2)])
+PANEL = 0.125
+DT = 0.01
+DECAY = {"Heave": ("heave", 0.005), "Pitch": ("pitch", 0.005), "Roll": ("roll", 0.01)}
+
+
+def _data(n_cushions):
+    return cm.solve_cushion_modes(cm.AcssBarge.pinkster_1998(n_cushions), OMEGA, PANEL, cache=True,
+                                  n_x=2, n_y=1)
+
+
+@pytest.fixture(scope="module")
+def one():
+    return _data(1)
+
+
+@pytest.fixture(scope="module")
+def one_model(one):
+    model = acss_model(one, DT)
+    print(f"\none cushion: {len(model.dofs)} DOFs, kernels' Ogilvie error: added mass "
+          f"{model.ogilvie.attrs['max_added_mass_error']:.3f}, damping {model.ogilvie.attrs['max_damping_error']:.3f}")
+    return model
+
+
+def _decays(data, model):
+    out = {}
+    for dof, (state, value) in DECAY.items():
+        run = simulate_acss(model, 20.0, initial=static_deflection(data, dof, value))
+        assert run.status == "completed", run.message
+        out[dof] = decay_fit(run.traces.time.values, run.traces[state].values)
+    return out
+
+
+@pytest.mark.parametrize("n_cushions", [1, 2])
+def test_free_decays_give_table_I_natural_frequencies(n_cushions, one, one_model):
+    data, model = (one, one_model) if n_cushions == 1 else (_data(2), None)
+    model = model or acss_model(data, DT)
+    found = _decays(data, model)
+    fd = cm.natural_frequencies(data, tuple(DECAY))
+    print(f"\n{n_cushions} cushion(s), free decays (time domain) against Table I and the frequency domain:")
+    for dof, (omega_n, zeta) in found.items():
+        ref = TABLE_I[n_cushions][dof]
+        print(f"  {dof:<5} {omega_n:.3f} rad/s (zeta {zeta:.3f}): {100 * (omega_n / ref - 1):+.1f}% of Table I's "
+              f"{ref}, frequency domain {float(fd.omega_n.sel(rigid_dof=dof)):.3f}")
+        assert omega_n == pytest.approx(ref, rel=0.05), dof
+    # Roll and pitch are lightly damped: the decay and the undamped eigenproblem agree closely;
+    # heave radiates strongly (zeta about 0.2), and the two definitions part by a few per cent.
+    for dof in ("Roll", "Pitch"):
+        assert found[dof][0] == pytest.approx(float(fd.omega_n.sel(rigid_dof=dof)), rel=0.02), dof
+    assert 0.1 < found["Heave"][1] < 0.3 and found["Roll"][1] < 0.02
+
+
+def test_modes_switched_off_reduce_to_the_rigid_surface_air_spring(one):
+    """Without its modes the water under the cushion is flat: heave rides the closed air spring."""
+    rigid = cm.without_modes(one)
+    fd = float(cm.natural_frequencies(rigid, ("Heave",)).omega_n.sel(rigid_dof="Heave"))
+    model = acss_model(rigid, 0.001, kernel_duration_s=5.0)
+    assert model.dofs == ("Heave", "Roll", "Pitch")
+    run = simulate_acss(model, 1.0, initial={"heave": 1e-4})
+    omega_n, zeta = decay_fit(run.traces.time.values, run.traces.heave.values)
+    print(f"\nrigid inner surface: time-domain heave {omega_n:.2f} rad/s (zeta {zeta:.4f}), frequency domain "
+          f"{fd:.2f} (closed form sqrt(C33 / (m + A33_inf))); with the modes: about 5")
+    # far above the BEM data the memory is negligible: the closed form of the frequency domain
+    assert omega_n == pytest.approx(fd, rel=0.005)
+    assert omega_n > 15 * TABLE_I[1]["Heave"]
+
+
+def test_air_budget_closes_with_the_modes_volume_changes(one, one_model):
+    """Volume from the deck's motion and the lid panels' displacements; pressure on the air mass's adiabat."""
+    init = static_deflection(one, "Pitch", 0.01) | {"heave": 0.004, "roll": 0.01}
+    run = simulate_acss(one_model, 5.0, initial=init)
+    tr = run.traces
+    # the water surface at every lid panel from the logged mode amplitudes and the shapes
+    modes = [str(m) for m in one.mode.values]
+    amplitudes = np.stack([tr[f"mode_{m}"].values for m in modes], axis=1)       # (time, mode)
+    w = amplitudes @ one.mode_shape.values                                       # (time, panel)
+    x, y, area = one.lid_x.values, one.lid_y.values, one.lid_area.values
+    # the deck rises with heave, with roll on the port side, and falls forward with bow-down pitch
+    deck = tr["heave"].values[:, None] + y * tr["roll"].values[:, None] - x * tr["pitch"].values[:, None]
+    volume = float(one.cushion_volume.item()) + ((deck - w) * area).sum(axis=1)
+    np.testing.assert_allclose(tr.v_cushion.values, volume, rtol=1e-12)
+    assert np.ptp(volume) > 0.02 * volume.mean()                   # the modes and the deck did move
+    # nothing leaks from a closed cushion: the air mass is the rest mass, and p V^kappa its constant
+    mass = tr.air_mass_cushion.values
+    np.testing.assert_allclose(mass, mass[0], rtol=1e-14)
+    barge = cm.AcssBarge.pinkster_1998(1)
+    absolute = tr.p_cushion.values + barge.p_atm_pa
+    adiabat = (barge.p_atm_pa + barge.cushion_pressure_pa) * float(one.cushion_volume.item()) ** barge.kappa
+    np.testing.assert_allclose(absolute * tr.v_cushion.values**barge.kappa, adiabat, rtol=1e-12)
+
+
+def test_small_head_waves_agree_with_the_frequency_domain_model(one, one_model):
+    """The time loop (kernels, adiabatic air, wave table) against [-w^2 (M+A) + i w B + C] q = F."""
+    omegas = np.array([2.5, 3.5, 4.3, 4.8, 5.5, 6.5, 7.5])
+    amplitude = 0.001                                              # kA below 0.006
+    fd = cm.response(one, omegas)
+    td = {ch: [] for ch in ("heave", "pitch", "p_cushion")}
+    for w in omegas:
+        run = simulate_acss(one_model, 60.0, sea=regular(2 * amplitude, 2 * np.pi / w), ramp_s=10.0)
+        assert run.status == "completed", run.message
+        t = run.traces.time.values
+        window = whole_periods(t, w, t[-1], 20)
+        for ch in td:
+            td[ch].append(harmonic_fit(t[window], run.traces[ch].values[window], w, 3).first / amplitude)
+    head = fd.sel(wave_direction=cm.HEAD_SEAS)
+    ref = {"heave": head.rao.sel(dof="Heave").values, "pitch": head.rao.sel(dof="Pitch").values,
+           "p_cushion": head.cushion_pressure.sel(cushion="cushion").values}
+    print("\nsmall head waves, time domain against frequency domain (|difference| / peak):")
+    for ch, values in td.items():
+        values = np.array(values)
+        error = np.abs(values - ref[ch]) / np.abs(ref[ch]).max()
+        print(f"  {ch:<9} " + "  ".join(f"{w:.1f}: {e:.3f}" for w, e in zip(omegas, error)))
+        # the kernels' added-mass error (Ogilvie, printed with the model) shows most in the pressure
+        assert error.max() < (0.07 if ch == "p_cushion" else 0.04), ch
+    # the cushion pressure nearly vanishes where the wavelength is about the cushion length
+    p = np.abs(td["p_cushion"])
+    assert p[list(omegas).index(4.8)] < 0.1 * p.max()
