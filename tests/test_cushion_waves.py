@@ -13,6 +13,7 @@ from scipy.special import sici
 from ses_sim.hydro.cushion_waves import (cushion_wave_dataset, fit_state_space,
                                          nondimensional_response, steady_volume, volume_transfer,
                                          wave_power, wave_roots)
+from ses_sim.subsystem import Channel, Stage, State, Subsystem, kernel
 
 RHO, G = 1025.0, 9.81
 L_SES, U_SES = 28.0, 25.72                 # ses35 cushion length [m] and 50 kn [m/s]
@@ -216,3 +217,119 @@ def test_dataset_layout():
     np.testing.assert_allclose(ds["volume_3d"].values, 8.0 * ds["volume"].values)
     assert float(ds["quasi_static_volume"]) == pytest.approx(28.0 / (RHO * G))
     assert np.isnan(ds["power_earth"].sel(omega_e=0.0)).all()
+
+
+# --------------------------------------------------------------------------
+# Prototype time-domain subsystem (ses_sim.subsystems.cushion_waves, not registered)
+# --------------------------------------------------------------------------
+
+P_REF, P_AMP, OMEGA_TEST = 4900.0, 300.0, 11.0
+
+
+@kernel
+def _body_rate() -> float:
+    return 0.0
+
+
+@kernel
+def _pressure(p0: float, amp: float, w: float, s: float, c: float) -> tuple[float, float, float]:
+    """p = p0 + amp sin(ωt) from an oscillator (s, c) = (sin ωt, cos ωt)."""
+    return p0 + amp * s, w * c, -w * s
+
+
+@kernel
+def _identity(v: float) -> float:
+    return v
+
+
+class _Body(Subsystem):
+    """The one DOF the layout needs, at rest."""
+
+    name = "test_body"
+    dof_velocities = ("test_v",)
+
+    def states(self):
+        return (State("test_v", "m/s", "a DOF at rest", "test_v_rate"),)
+
+    def stages(self):
+        return (Stage(_body_rate, (), ("test_v_rate",)),)
+
+
+class _Source(Subsystem):
+    """A sinusoidal cushion pressure, and the sum of volume taken from the cushion."""
+
+    name = "test_pressure"
+
+    def states(self):
+        return (State("osc_s", "1", "sin", "osc_s_rate"), State("osc_c", "1", "cos", "osc_c_rate"))
+
+    def parameters(self):
+        return {"p0": P_REF, "amp": P_AMP, "w": OMEGA_TEST}
+
+    def stages(self):
+        return (Stage(_pressure, ("p.p0", "p.amp", "p.w", "osc_s", "osc_c"),
+                      ("p_cushion", "osc_s_rate", "osc_c_rate")),
+                Stage(_identity, ("cushion_volume_taken",), ("taken",)))
+
+    def sums(self):
+        return ("cushion_volume_taken",)
+
+    def channels(self):
+        return (Channel("taken", "m^3", "volume taken from the cushion", "air"),)
+
+
+def test_prototype_subsystem_reproduces_the_transfer_function():
+    """Built standalone with a test body, a sinusoidal cushion pressure and a volume sum.
+
+    The states start on the periodic solution of the fit, so the logged water volume
+    must follow beam · V̂/p̂ · p̂ at once, within the fit's error and the RK4 error.
+    """
+    from ses_sim.assembly import Layout, compile_layout
+    from ses_sim.config import load_vessel
+    from ses_sim.subsystems.cushion_waves import CushionWaves, fit_for_vessel
+
+    vessel = load_vessel("ses35")
+    omega, p_ref, p_amp = OMEGA_TEST, P_REF, P_AMP
+
+    fit = fit_for_vessel(vessel, tolerance=0.01)
+    waves_sub = CushionWaves(vessel, fit=fit)
+    layout = Layout([_Body(vessel), _Source(vessel), waves_sub])
+    code = compile_layout(layout)
+    params = layout.default_parameters()
+    params[layout.parameter("cushion_waves.p_ref")] = p_ref
+    n = layout.n_fixed_states
+    y = np.zeros(n)
+    y[layout.state("osc_c")] = 1.0
+    x_hat = np.linalg.solve(1j * omega * np.eye(fit.order) - fit.a, fit.b) * (-1j * p_amp)
+    for k in range(fit.order):
+        y[layout.state(f"cushion_wave_x{k}")] = x_hat[k].real
+
+    def rhs(state):
+        dy, o = np.empty(n), np.empty(layout.n_out)
+        code.evaluate(state, np.zeros(1), np.zeros(1), 0.0, np.zeros((3, 3)), params, dy, o)
+        return dy, o
+
+    h = 2 * np.pi / omega / 200
+    t_all, taken = [], []
+    for step in range(400):                               # two periods
+        k1, o = rhs(y)
+        t_all.append(step * h)
+        taken.append(o[layout.out("taken")])
+        k2, _ = rhs(y + h / 2 * k1)
+        k3, _ = rhs(y + h / 2 * k2)
+        k4, _ = rhs(y + h * k3)
+        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    t_all, taken = np.array(t_all), np.array(taken)
+    v_exact, _ = volume_transfer(omega, vessel.speed_m_s, vessel.cushion.x_aft_m, vessel.cushion.x_fwd_m,
+                                 rho=vessel.environment.rho_water_kg_m3, g=vessel.environment.g_m_s2)
+    # Water pushed down (V_w) is volume given back to the cushion: taken = −V_w, and the
+    # periodic solution of the fit is beam · H_fit(ω) · p̂ (RK4 error ~ (ωh)⁴ ~ 1e-6).
+    beam = vessel.cushion.beam_m
+    phasor = -1j * p_amp * np.exp(1j * omega * t_all)
+    expected = -np.real(beam * fit.response(omega) * phasor)
+    amp = abs(beam * v_exact * p_amp)
+    assert np.max(np.abs(taken - expected)) <= 1e-4 * amp
+    # ... which is the exact 2-D response within the fit's stated error.
+    assert abs(fit.response(omega) - v_exact) <= fit.max_rel_error * np.max(np.abs(fit.response(fit.omega_fit)))
+    assert np.max(np.abs(taken + np.real(beam * v_exact * phasor))) <= 0.05 * amp
+    assert vessel.speed_m_s == pytest.approx(U_SES, rel=1e-3)
