@@ -5,8 +5,9 @@ pressure, which changes the cushion air volume (docs/cushion_waves.md; Söding's
 "oscillating waves due to cushion pressure oscillations", 2-D flow in vertical
 longitudinal planes between the hulls). This module gives, per unit beam and per unit
 pressure amplitude, the displaced water volume under the strip and its first moment,
-exactly (linear, deep water, ideal flow), plus a stable low-order state-space fit for
-the time domain.
+exactly (linear, deep water, ideal flow), the surface elevation at the strip's two
+ends (what the seal gaps see), the power radiated, and a stable low-order state-space
+fit for the time domain.
 
 Problem
 -------
@@ -75,7 +76,11 @@ Limits and signs
   body-frame power (ω/σ_j) times its earth-frame flux (wave action), so P_c < 0 is
   possible at forward speed (the wave with σ_j < 0, k_j ≈ ω/U + √(gk)/U, carries
   negative energy in the body frame): the water compliance is then not passive,
-  the energy comes from the propulsion. At U = 0, P_c = P_e ≥ 0.
+  the energy comes from the propulsion. At U = 0, P_c = P_e ≥ 0. The difference is
+  the work of the horizontal pressure force on the sloping surface,
+  P_e − P_c = (U/2) Re{p̂* (ζ̂(x_fwd) − ζ̂(x_aft))}.
+- End elevations: the same partial fractions with the weights (e^{iK} − 1)/(iK)
+  (forward end) and (1 − e^{−iK})/(iK) (aft end) in place of S̃².
 
 Assumptions: linear, deep water, 2-D (no side leakage of waves; the side hulls are
 not modelled as walls), uniform pressure over the strip, inviscid. See
@@ -109,6 +114,8 @@ _SMALL_ROOT_A = 3e-8
 _SMALL_ROOT_B = 1e-4
 #: |τ − 1/4| below which the 2-D response is treated as singular (NaN).
 TAU_SINGULAR_TOL = 1e-9
+#: Smallest Ω the end elevations are evaluated at with speed (the limit Ω → 0⁺).
+OMEGA_ND_FLOOR = 1e-9
 #: Pole relocation iterations of the vector fit.
 VF_ITERATIONS = 40
 
@@ -263,6 +270,75 @@ def nondimensional_response(omega_nd, froude) -> tuple[np.ndarray, np.ndarray]:
     return h.reshape(shape), mu.reshape(shape)
 
 
+def _end_terms(r: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """E₊(r), E₋(r): ∫₀^Λ (e^{±im} − 1)/(m − r) dm without its ln Λ (which cancels in sums)."""
+    r = np.asarray(r, dtype=complex)
+    side = np.asarray(side)
+    g_plus = _g(r, side)
+    g_minus = np.conj(_g(np.conj(r), -side))
+    rs = np.where(r == 0, 1.0, r)
+    log_minus_r = np.where(side != 0, np.log(np.abs(rs)) - 1j * np.pi * side, np.log(-rs))
+    return g_plus + log_minus_r, g_minus + log_minus_r
+
+
+def nondimensional_end_elevation(omega_nd, froude) -> tuple[np.ndarray, np.ndarray]:
+    """Surface elevation at the strip's forward and aft ends, in units of 1/(ρg) per unit pressure.
+
+    ζ̂(x)/p̂ = −(1/2πρ) ∫ |k| χ̂(k) e^{ikx} / D dk with χ̂ e^{ikx} = (e^{ik(x−x_aft)} −
+    e^{ik(x−x_fwd)})/(ik), so at the forward end the weight is (e^{iK} − 1)/(iK) and at
+    the aft end (1 − e^{−iK})/(iK) (K = kL). The static value at each end is −1/2 (the
+    mean of −1 inside and 0 outside the step).
+
+    Parameters
+    ----------
+    omega_nd, froude : array_like
+        Ω = ω√(L/g) ≥ 0 and F = U/√(gL) ≥ 0, broadcast together.
+
+    Returns
+    -------
+    fwd, aft : complex ndarray
+        ρg ζ̂(x_fwd)/p̂ and ρg ζ̂(x_aft)/p̂ (e^{+iωt}); NaN at τ = 1/4.
+    """
+    om, fr = np.broadcast_arrays(np.asarray(omega_nd, float), np.asarray(froude, float))
+    if np.any(om < 0) or np.any(fr < 0) or not (np.all(np.isfinite(om)) and np.all(np.isfinite(fr))):
+        raise ValueError("omega_nd and froude must be finite and ≥ 0")
+    shape = om.shape
+    om, fr = om.ravel(), fr.ravel()
+    fwd = np.zeros(om.shape, complex)
+    aft = np.zeros(om.shape, complex)
+    still = fr == 0
+    if np.any(still):
+        q = om[still] ** 2
+        side = np.where(q > 0, -1, 0)
+        e_plus, e_minus = _end_terms(q, side)
+        # Σ_s (s/i) E_s: the ln terms cancel between the half-lines.
+        fwd[still] = (e_plus - e_minus) / 1j
+        aft[still] = (e_plus - e_minus) / 1j      # symmetric at U = 0
+        # Ω = 0: D̃ = m and ∫ (e^{iK} − 1)/(iK) dK = π.
+        fwd[still & (om == 0)] = np.pi
+        aft[still & (om == 0)] = np.pi
+    mv = ~still
+    if np.any(mv):
+        # Ω → 0⁺ (a root at m = 0 would need its own limit; the response is smooth there).
+        o, f = np.maximum(om[mv], OMEGA_ND_FLOOR), fr[mv]
+        tf = np.zeros(o.shape, complex)
+        ta = np.zeros(o.shape, complex)
+        for s in (1, -1):
+            r1, r2, s1, s2 = _half_line_roots(o, f, s)
+            p1, m1 = _end_terms(r1, s1)
+            p2, m2 = _end_terms(r2, s2)
+            e_s = (p1 - p2, m1 - m2) if s == 1 else (m1 - m2, p1 - p2)   # E_s, E_{−s} differences
+            den = f**2 * (r1 - r2)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tf += (s / 1j) * (-e_s[0] / den)
+                ta += (s / 1j) * (e_s[1] / den)
+        bad = np.abs(o * f - 0.25) < TAU_SINGULAR_TOL
+        tf[bad] = np.nan
+        ta[bad] = np.nan
+        fwd[mv], aft[mv] = tf, ta
+    return (-fwd / (2 * np.pi)).reshape(shape), (-aft / (2 * np.pi)).reshape(shape)
+
+
 # --------------------------------------------------------------------------
 # Dimensional transfer functions
 # --------------------------------------------------------------------------
@@ -309,6 +385,38 @@ def volume_transfer(omega_e_rad_s, speed_m_s, x_aft_m: float, x_fwd_m: float, *,
     scale = length / (rho * g)
     volume = scale * h
     return volume, x_c * volume + length * scale * mu
+
+
+def end_elevation_transfer(omega_e_rad_s, speed_m_s, x_aft_m: float, x_fwd_m: float, *,
+                           rho: float = RHO_WATER, g: float = GRAVITY) -> tuple[np.ndarray, np.ndarray]:
+    """Surface elevation at the strip's forward and aft ends per unit pressure [m/Pa].
+
+    What the seal gaps would see of the cushion-generated waves. At U = 0 and ω → 0
+    both are −1/(2ρg), the mean of the depression inside and the level outside. With
+    speed the elevation is continuous at the ends, but its slope is log-singular, and
+    the limit U → 0⁺ is not uniform (the steady wave behind a sharp pressure step keeps
+    an amplitude of order p/(ρg) however short it gets): a gap model should average over
+    its seal's length. See :func:`nondimensional_end_elevation`.
+
+    Parameters
+    ----------
+    omega_e_rad_s, speed_m_s : array_like
+        Encounter frequency ω ≥ 0 [rad/s] and speed U ≥ 0 [m/s], broadcast together.
+    x_aft_m, x_fwd_m : float
+        Strip ends [m].
+    rho, g : float
+        Water density [kg/m^3] and gravity [m/s^2].
+
+    Returns
+    -------
+    fwd, aft : complex ndarray
+        ζ̂(x_fwd)/p̂ and ζ̂(x_aft)/p̂ [m/Pa], e^{+iωt}, up positive.
+    """
+    length = _check_strip(x_aft_m, x_fwd_m)
+    w = np.asarray(omega_e_rad_s, float)
+    u = np.asarray(speed_m_s, float)
+    fwd, aft = nondimensional_end_elevation(w * np.sqrt(length / g), u / np.sqrt(g * length))
+    return fwd / (rho * g), aft / (rho * g)
 
 
 def steady_volume(speed_m_s, x_aft_m: float, x_fwd_m: float, *, rho: float = RHO_WATER,
@@ -592,6 +700,7 @@ def cushion_wave_dataset(omega_e_rad_s, speeds_m_s, x_aft_m: float, x_fwd_m: flo
     xarray.Dataset
         Dims ``speed``, ``omega_e`` and ``complex`` (``re``, ``im``). Variables
         ``volume`` [m^2/Pa] and ``moment`` [m^3/Pa] per unit beam (e^{+iωt}),
+        ``elevation_fwd`` and ``elevation_aft`` [m/Pa] at the strip ends,
         ``quasi_static_volume`` L/(ρg), ``steady_volume`` (ω = 0 at each speed),
         ``tau`` = Uω/g, ``power_earth`` and ``power_cushion`` [W/m/Pa²] (NaN at ω = 0).
     """
@@ -599,6 +708,7 @@ def cushion_wave_dataset(omega_e_rad_s, speeds_m_s, x_aft_m: float, x_fwd_m: flo
     w = np.atleast_1d(np.asarray(omega_e_rad_s, float))
     u = np.atleast_1d(np.asarray(speeds_m_s, float))
     vol, mom = volume_transfer(w[None, :], u[:, None], x_aft_m, x_fwd_m, rho=rho, g=g)
+    z_fwd, z_aft = end_elevation_transfer(w[None, :], u[:, None], x_aft_m, x_fwd_m, rho=rho, g=g)
     p_earth = np.full(vol.shape, np.nan)
     p_cush = np.full(vol.shape, np.nan)
     pos = w > 0
@@ -611,6 +721,10 @@ def cushion_wave_dataset(omega_e_rad_s, speeds_m_s, x_aft_m: float, x_fwd_m: flo
                                 "unit beam and unit pressure, -int zeta dx / p"}),
          "moment": (dims, mom, {"units": "m^3/Pa", "long_name": "its moment about x = 0, "
                                 "-int x zeta dx / p (x forward)"}),
+         "elevation_fwd": (dims, z_fwd, {"units": "m/Pa", "long_name": "surface elevation at "
+                                         "x_fwd per unit pressure, up positive"}),
+         "elevation_aft": (dims, z_aft, {"units": "m/Pa", "long_name": "surface elevation at "
+                                         "x_aft per unit pressure, up positive"}),
          "steady_volume": (("speed",), steady_volume(u, x_aft_m, x_fwd_m, rho=rho, g=g),
                            {"units": "m^2/Pa", "long_name": "volume at omega_e = 0"}),
          "tau": (dims, u[:, None] * w[None, :] / g, {"units": "1", "long_name": "U omega_e / g"}),

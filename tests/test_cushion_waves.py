@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from scipy.special import sici
 
-from ses_sim.hydro.cushion_waves import (cushion_wave_dataset, fit_state_space,
-                                         nondimensional_response, steady_volume, volume_transfer,
-                                         wave_power, wave_roots)
+from ses_sim.hydro.cushion_waves import (cushion_wave_dataset, end_elevation_transfer, fit_state_space,
+                                         nondimensional_end_elevation, nondimensional_response,
+                                         steady_volume, volume_transfer, wave_power, wave_roots)
 from ses_sim.subsystem import Channel, Stage, State, Subsystem, kernel
 
 RHO, G = 1025.0, 9.81
@@ -187,6 +187,44 @@ def test_energy_flux_of_wave_trains():
     np.testing.assert_allclose(earth, total, rtol=1e-12)
 
 
+def test_end_elevations_static_and_energy_balance():
+    # U = 0, ω → 0: the mean of the depression −p/ρg inside and 0 outside.
+    fwd, aft = end_elevation_transfer(np.array([0.0, 1e-4]), 0.0, -14.0, 14.0)
+    np.testing.assert_allclose(fwd, -0.5 / (RHO * G), rtol=1e-6)
+    np.testing.assert_allclose(aft, -0.5 / (RHO * G), rtol=1e-6)
+    # P_e − P_c is U times the mean horizontal force of the pressure on the sloping
+    # surface: (U/2) Re(ζ̂(x_fwd) − ζ̂(x_aft)) per |p̂|². Residues (wave_power) against
+    # the closed forms of the end elevations.
+    omega = np.linspace(0.05, 20.0, 300)
+    for u in (1.0, 3.0, 8.0, U_SES):
+        earth, cushion = wave_power(omega, u, -14.0, 14.0)
+        fwd, aft = end_elevation_transfer(omega, u, -14.0, 14.0)
+        np.testing.assert_allclose(earth - cushion, u / 2 * np.real(fwd - aft), rtol=0,
+                                   atol=1e-10 * np.max(earth))
+
+
+@pytest.mark.parametrize("omega_nd, froude", [(1.2, 0.5), (0.6, 0.3), (2.0, 1.0)])
+def test_end_elevations_against_x_space(omega_nd, froude):
+    # The elevation is continuous at the ends with speed but its slope is log-singular
+    # there: the grid puts a point on each end (off them the error would be ~1 %).
+    fwd, aft = nondimensional_end_elevation(omega_nd, froude)
+    x_aft, x_fwd = -0.5, 0.5
+    n, dx = 2**20, 1 / 350
+    span = n * dx
+    x = -span / 2 + dx * np.arange(n)
+    chi = np.clip((np.minimum(x + dx / 2, x_fwd) - np.maximum(x - dx / 2, x_aft)) / dx, 0.0, 1.0)
+    k = 2 * np.pi * np.fft.fftfreq(n, dx)
+    zs = []
+    for eps in (0.02, 0.01, 0.005):
+        zeta = np.fft.ifft(-np.fft.fft(chi) * np.abs(k) / (np.abs(k) - (omega_nd - 1j * eps - froude * k) ** 2))
+        zs.append((zeta[np.argmin(np.abs(x - x_fwd))], zeta[np.argmin(np.abs(x - x_aft))]))
+    z_fwd = (8 * zs[2][0] - 6 * zs[1][0] + zs[0][0]) / 3
+    z_aft = (8 * zs[2][1] - 6 * zs[1][1] + zs[0][1]) / 3
+    scale = max(abs(fwd), abs(aft))
+    assert abs(z_fwd - fwd) < 1e-3 * scale
+    assert abs(z_aft - aft) < 1e-3 * scale
+
+
 def test_state_space_fit_ses35():
     omega = np.linspace(1.0, 20.0, 300)
     v, _ = volume_transfer(omega, U_SES, -14.0, 14.0)
@@ -217,6 +255,8 @@ def test_dataset_layout():
     np.testing.assert_allclose(ds["volume_3d"].values, 8.0 * ds["volume"].values)
     assert float(ds["quasi_static_volume"]) == pytest.approx(28.0 / (RHO * G))
     assert np.isnan(ds["power_earth"].sel(omega_e=0.0)).all()
+    fwd, _ = end_elevation_transfer(omega, U_SES, -14.0, 14.0)
+    np.testing.assert_allclose(ds["elevation_fwd"].sel(complex="re", speed=U_SES).values, fwd.real, rtol=1e-14)
 
 
 # --------------------------------------------------------------------------
