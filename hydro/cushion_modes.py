@@ -269,6 +269,11 @@ class AcssBarge:
         return self.kg_m - self.draft_m
 
 
+def barge_of(ds: xr.Dataset) -> AcssBarge:
+    """The barge a dataset of :func:`solve_cushion_modes` was solved for (from its ``barge_*`` attrs)."""
+    return AcssBarge(**{k.removeprefix("barge_"): v for k, v in ds.attrs.items() if k.startswith("barge_")})
+
+
 def _rect_moments(rects) -> dict[str, float]:
     """Exact area and first and second moments of non-overlapping plan rectangles [m^k]."""
     out = dict(area=0.0, x=0.0, y=0.0, xx=0.0, yy=0.0, xy=0.0)

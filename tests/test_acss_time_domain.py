@@ -14,7 +14,9 @@ Checked here:
   follows the adiabat of the unchanged air mass;
 - small regular head waves against the frequency-domain model of the same data
   (``response``): heave, pitch and cushion pressure, and the pressure's zero where
-  the wavelength is about the cushion length.
+  the wavelength is about the cushion length;
+- leakage: air leaves only where the water inside falls below a wall's edge, by the
+  orifice law, and the air mass falls by the leak integrated over the run.
 
 The CI mesh has 0.125 m lid panels; the modes are a piston and cosines up to the 2nd
 order along x and the 1st across (9 DOFs for one cushion, 15 for two). Their kernels
@@ -151,3 +153,43 @@ def test_small_head_waves_agree_with_the_frequency_domain_model(one, one_model):
     # the cushion pressure nearly vanishes where the wavelength is about the cushion length
     p = np.abs(td["p_cushion"])
     assert p[list(omegas).index(4.8)] < 0.1 * p.max()
+
+
+def test_air_leaks_only_where_the_water_inside_falls_below_a_wall(one, one_model):
+    """A 2 cm wave at the pitch resonance opens gaps under the end walls; 1 cm does not."""
+    sea = {a: regular(2 * a, 2 * np.pi / 4.3) for a in (0.01, 0.02)}
+    calm_enough = simulate_acss(one_model, 40.0, sea=sea[0.01], ramp_s=10.0).traces
+    assert calm_enough.wall_gap_cushion.max() < 0 and np.all(calm_enough.mdot_leak_cushion.values == 0)
+    run = simulate_acss(one_model, 40.0, sea=sea[0.02], ramp_s=10.0)
+    assert run.status == "completed", run.message
+    tr = run.traces
+    t, mass, mdot = tr.time.values, tr.air_mass_cushion.values, tr.mdot_leak_cushion.values
+    lost = mass[0] - mass[-1]
+    print(f"\n2 cm wave at 4.3 rad/s: widest gap {1e3 * float(tr.wall_gap_cushion.max()):.1f} mm, open "
+          f"{100 * np.mean(tr.leak_area_cushion.values > 0):.0f} % of the time, {100 * lost / mass[0]:.0f} % of "
+          f"the air lost, pressure down to {float(tr.p_cushion.min()):.0f} Pa (rest 490)")
+    assert lost > 0.1 * mass[0]
+    # the air mass falls by the leak integrated over the run (trapezoid of the logged flow)
+    assert lost == pytest.approx(np.trapezoid(mdot, t), rel=2e-3)
+    # the gap, from the logged motions and modes: the end walls' edges against the water at the
+    # lid panels next to them (the side walls move with roll only, zero in head seas)
+    barge = cm.AcssBarge.pinkster_1998(1)
+    modes = [str(m) for m in one.mode.values]
+    w = np.stack([tr[f"mode_{m}"].values for m in modes], axis=1) @ one.mode_shape.values
+    x, y = one.lid_x.values, one.lid_y.values
+    gaps = []
+    for end, x_wall in ((x.max(), barge.inner_half_length_m), (x.min(), -barge.inner_half_length_m)):
+        at = np.isclose(x, end)
+        wall = tr["heave"].values[:, None] + y[at] * tr["roll"].values[:, None] - x_wall * tr["pitch"].values[:, None]
+        gaps.append(barge.inner_level_m - barge.draft_m + wall - w[:, at])
+    side = np.isclose(np.abs(y), np.abs(y).max())
+    wall = tr["heave"].values[:, None] + np.sign(y[side]) * barge.inner_half_beam_m * tr["roll"].values[:, None] \
+        - x[side] * tr["pitch"].values[:, None]
+    gaps.append(barge.inner_level_m - barge.draft_m + wall - w[:, side])
+    np.testing.assert_allclose(tr.wall_gap_cushion.values, np.concatenate(gaps, axis=1).max(axis=1), atol=1e-12)
+    # through the open area as through an orifice, at the cushion's density (to the orifice's
+    # regularisation near zero pressure difference, 1e-6 here)
+    rho = mass / tr.v_cushion.values
+    orifice = 0.61 * tr.leak_area_cushion.values * np.sqrt(2 * rho * np.maximum(tr.p_cushion.values, 0))
+    open_ = tr.leak_area_cushion.values > 0
+    np.testing.assert_allclose(mdot[open_], orifice[open_], rtol=1e-5)

@@ -6,15 +6,24 @@ tilting with roll and pitch, and the inner water surface's modes (a mode's ``v_k
 ``−∫ f_k dA``). That is exact for the linear modes, so the adiabatic law is the only
 nonlinearity. The pressure change ``p − p_c0`` acts on every DOF through the same
 ``v_k`` (the work ``p dV``); the rest pressure's own share is the static equilibrium
-the body's hydrostatics are taken about. No fan feeds the cushion and, without
-leakage, its air mass stays what it was at rest (docs/model.md, "Cushion modes").
+the body's hydrostatics are taken about.
+
+No fan feeds the cushion. Air leaks only where the water inside falls below a wall's
+bottom edge (a trough passing under the wall): along each outer wall, the gap under
+the edge is the wall's depth below the inner water level, ``(h − T) + z_wall − w``,
+with ``w`` the water surface at the lid panel next to the wall and ``z_wall`` the
+wall's vertical motion there; where it is positive, air leaves through it as through
+an orifice (``c_d``). Otherwise the air mass stays what it was at rest (docs/model.md,
+"Cushion modes").
 """
 
 from __future__ import annotations
 
+import numpy as np
 import xarray as xr
 
-from ..plenum import air_density, excess_pressure
+from ..hydro.cushion_modes import barge_of
+from ..plenum import air_density, excess_pressure, orifice_flow
 from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, kernel
 from .generalized_body import dof_states, force_sum, row_dot
 
@@ -22,15 +31,44 @@ from .generalized_body import dof_states, force_sum, row_dot
 RHO_AIR = 1.225
 #: the run stops when a cushion's volume falls below this share of its rest value
 V_MIN_SHARE = 0.02
+#: discharge coefficient of the gap under a wall (a sharp edge)
+WALL_C_D = 0.61
+#: wall elements along x and y of a cushion whose inner surface is rigid (no lid panels)
+RIGID_SURFACE_ELEMENTS = (10, 4)
 
 
 @kernel
 def cushion_air(v_rest: float, P, offset: int, positions, air_mass: float, p_ambient: float,
-                rho_air: float, kappa: float, p_rest: float) -> tuple[float, float, float]:
-    """Volume [m³], excess pressure [Pa] and its change from rest [Pa] of one cushion."""
+                rho_air: float, kappa: float, p_rest: float) -> tuple[float, float, float, float]:
+    """Volume [m³], density [kg/m³], excess pressure [Pa] and its change from rest [Pa] of one cushion."""
     volume = v_rest + row_dot(P, offset, positions)
-    p = excess_pressure(air_mass / volume, p_ambient, rho_air, kappa)
-    return volume, p, p - p_rest
+    rho = air_mass / volume
+    p = excess_pressure(rho, p_ambient, rho_air, kappa)
+    return volume, rho, p, p - p_rest
+
+
+@kernel
+def wall_leakage(P, walls: int, n_edge: float, positions, c_d: float, pressure: float,
+                 rho: float) -> tuple[float, float, float, float]:
+    """Air leaking under the walls of one cushion.
+
+    ``P[walls:]`` holds, for the ``n_edge`` wall elements, the gaps at rest, the matrix
+    ``∂gap/∂q`` row by row and the elements' lengths (:func:`wall_gaps`): element i's
+    gap [m] is positive where the inner water is below the wall's edge. Returns the open
+    area [m²], the largest gap [m], the volume flow [m³/s] and the mass flow [kg/s] of
+    the air that leaves.
+    """
+    n = len(positions)
+    m = int(n_edge)
+    area = 0.0
+    widest = -np.inf
+    for i in range(m):
+        gap = P[walls + i] + row_dot(P, walls + m + i * n, positions)
+        widest = max(widest, gap)
+        if gap > 0.0:
+            area += gap * P[walls + m + m * n + i]
+    q = orifice_flow(c_d, area, max(pressure, 0.0), rho)
+    return area, widest, q, rho * q
 
 
 @kernel
@@ -52,10 +90,12 @@ class ClosedCushion(Subsystem):
         The cushion's name (a value of ``data.cushion``).
     """
 
-    def __init__(self, data: xr.Dataset, cushion: str) -> None:
+    def __init__(self, data: xr.Dataset, cushion: str, c_d: float = WALL_C_D) -> None:
         super().__init__(None, name=f"cushion_{cushion}")
         self.cushion = cushion
+        self.c_d = c_d
         self.dofs = tuple(str(d) for d in data.radiating_dof.values)
+        self.gap_rest, self.gap_matrix, self.edge_length = wall_gaps(data, cushion)
         self.volume_change = data["air_volume_change"].sel(cushion=cushion).values.astype(float)
         self.v_rest = float(data["cushion_volume"].sel(cushion=cushion))
         self.p_ambient = float(data.attrs["barge_p_atm_pa"])
@@ -77,7 +117,9 @@ class ClosedCushion(Subsystem):
     def parameters(self):
         return {"v_rest": self.v_rest, "volume_change": self.volume_change, "p_ambient": self.p_ambient,
                 "rho_air": RHO_AIR, "kappa": self.kappa, "p_rest": self.p_rest,
-                "v_min": V_MIN_SHARE * self.v_rest}
+                "v_min": V_MIN_SHARE * self.v_rest, "c_d": self.c_d,
+                "n_edge": float(self.gap_rest.size),
+                "walls": np.concatenate([self.gap_rest, self.gap_matrix.ravel(), self.edge_length])}
 
     def _moving(self) -> list[tuple[str, float]]:
         """The DOFs that change this cushion's volume, with their volume change [m³ per unit]."""
@@ -87,7 +129,11 @@ class ClosedCushion(Subsystem):
         positions = tuple(dof_states(d)[0] for d in self.dofs)
         out = [Stage(cushion_air, ("p.v_rest", "P@volume_change", positions, self._signal("air_mass"),
                                    "p.p_ambient", "p.rho_air", "p.kappa", "p.p_rest"),
-                     (self._signal("v"), self._signal("p"), self._signal("dp")))]
+                     (self._signal("v"), self._signal("rho"), self._signal("p"), self._signal("dp"))),
+               Stage(wall_leakage, ("P@walls", "p.n_edge", positions, "p.c_d",
+                                    self._signal("p"), self._signal("rho")),
+                     (self._signal("leak_area"), self._signal("wall_gap"), self._signal("q_leak"),
+                      self._signal("mdot_leak")))]
         for k, (d, _) in enumerate(self._moving()):
             j = self.dofs.index(d)
             out.append(Stage(pressure_force, (self._signal("dp"), f"p.volume_change[{j}]"),
@@ -95,19 +141,70 @@ class ClosedCushion(Subsystem):
         return tuple(out)
 
     def sums(self):
-        # air flows into the cushion: nothing yet (a closed cushion)
         return (self._signal("mdot"),)
 
     def contributions(self):
-        return tuple(Contribution(f"f_air_{self.cushion}_{dof_states(d)[0]}", force_sum(d))
-                     for d, _ in self._moving())
+        return (Contribution(self._signal("mdot_leak"), self._signal("mdot"), -1.0),) + tuple(
+            Contribution(f"f_air_{self.cushion}_{dof_states(d)[0]}", force_sum(d)) for d, _ in self._moving())
 
     def channels(self):
         return (Channel(self._signal("p"), "Pa", f"excess pressure of cushion {self.cushion}", "pressures"),
                 Channel(self._signal("v"), "m^3", f"air volume of cushion {self.cushion}", "air"),
-                Channel(self._signal("air_mass"), "kg", f"air mass in cushion {self.cushion}", "air"))
+                Channel(self._signal("air_mass"), "kg", f"air mass in cushion {self.cushion}", "air"),
+                Channel(self._signal("wall_gap"), "m", f"widest gap under a wall of cushion {self.cushion} "
+                        "(negative: the water inside stands above every wall's edge)", "flows"),
+                Channel(self._signal("leak_area"), "m^2", f"open area under the walls of cushion {self.cushion}",
+                        "flows"),
+                Channel(self._signal("mdot_leak"), "kg/s", f"air leaking under the walls of cushion {self.cushion}",
+                        "flows"))
 
     def limits(self):
         return (Limit(self._signal("v"), f"cushion {self.cushion} collapsed (its volume fell below "
                       f"{100 * V_MIN_SHARE:g} % of rest): a smaller sea", min_param=f"{self.name}.v_min"),)
 
+
+def wall_gaps(data: xr.Dataset, cushion: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The gaps under the outer walls of a cushion, one element per lid panel along a wall.
+
+    Returns the gaps at rest ``h − T`` [m], the matrix ``∂gap/∂q`` (n_edge, n_dof) — the
+    wall's rise ``heave + y roll − x pitch`` at the wall, less the water surface at the
+    panel next to it — and the elements' lengths [m]. A midship bulkhead is not an outer
+    wall: air under it would pass to the other cushion, which is not modelled.
+    """
+    barge = barge_of(data)
+    c = list(data.cushion.values).index(cushion)
+    x0, x1, y0, y1 = barge.cushion_plans()[c]
+    a, b = barge.inner_half_length_m, barge.inner_half_beam_m
+    if "lid_x" in data:
+        on = np.flatnonzero(data.lid_cushion.values == c)
+        x, y, area = data.lid_x.values[on], data.lid_y.values[on], data.lid_area.values[on]
+        n_x, n_y = np.unique(x.round(9)).size, np.unique(y.round(9)).size
+        if not np.allclose(area, (x1 - x0) * (y1 - y0) / (n_x * n_y)):
+            raise ValueError(f"cushion {cushion}: the lid is not a uniform grid, so its wall elements are "
+                             "not defined")
+    else:                                           # a rigid inner surface: the walls' own motion only
+        n_x, n_y = RIGID_SURFACE_ELEMENTS
+        on = np.full(n_x * n_y, -1)
+        x, y = (g.ravel() for g in np.meshgrid(x0 + (np.arange(n_x) + 0.5) * (x1 - x0) / n_x,
+                                               y0 + (np.arange(n_y) + 0.5) * (y1 - y0) / n_y))
+    elements = []                                   # (lid panel or -1, wall x, wall y, length)
+    for edge, outer in ((x0, np.isclose(x0, -a)), (x1, np.isclose(x1, a))):
+        if outer:
+            row = np.isclose(x, x.min() if edge == x0 else x.max())
+            elements += [(on[i], edge, y[i], (y1 - y0) / n_y) for i in np.flatnonzero(row)]
+    for edge in (y0, y1):
+        if np.isclose(abs(edge), b):
+            row = np.isclose(y, y.min() if edge == y0 else y.max())
+            elements += [(on[i], x[i], edge, (x1 - x0) / n_x) for i in np.flatnonzero(row)]
+    dofs = [str(d) for d in data.radiating_dof.values]
+    modes = [str(m) for m in data.mode.values] if "mode" in data.dims else []
+    shape = data.mode_shape.values if modes else None
+    matrix = np.zeros((len(elements), len(dofs)))
+    for i, (panel, xw, yw, _) in enumerate(elements):
+        for d, value in (("Heave", 1.0), ("Roll", yw), ("Pitch", -xw)):
+            if d in dofs:
+                matrix[i, dofs.index(d)] = value
+        for k, m in enumerate(modes):
+            matrix[i, dofs.index(m)] -= shape[k, panel]
+    rest = np.full(len(elements), barge.inner_level_m - barge.draft_m)
+    return rest, matrix, np.array([e[3] for e in elements])
