@@ -36,9 +36,10 @@ frequency, σ² = g|k|). Causality is imposed by Rayleigh's device: the pressure
 like e^{εt} from t = −∞, i.e. ω → ω − iε, ε → 0⁺. Each real root k_j then leaves the
 real axis by Im δk = −2εσ_j/D′(k_j) (D′ = dD/dk), and the Plemelj formula turns the
 integral into a principal value plus ∓iπ times the residue. With τ = Uω/g there are
-four real roots for τ < 1/4 (two with k > 0, behind, two with k < 0) and two (k > 0)
-above; at τ = 1/4 two of them merge and the 2-D response is infinite (the group
-velocity of those waves equals U).
+four real roots for τ < 1/4 (two with k > 0 and two with k < 0; the longest of the
+k < 0 waves is faster than the strip and runs ahead, the other three trail behind)
+and two (k > 0, both behind) above; at τ = 1/4 the two k < 0 roots merge and the 2-D
+response is infinite (the group velocity of those waves equals U).
 
 Evaluation
 ----------
@@ -67,8 +68,9 @@ Limits and signs
 ----------------
 - ω → 0 with U > 0 is the steady 2-D pressure-patch wave pattern (wavelength
   2πU²/g); then h(0, F) = 1 − (2F²/π) f(1/F²), f(a) = −ln a − γ + cos a Ci a +
-  sin a (Si a + π/2), which is negative for F > 0.911 (F² > 0.830): at high Froude number the
-  water under a short patch rises (the depression is carried by the wave behind).
+  sin a (Si a + π/2), which is negative for F > 0.911 (F² > 0.830): at high Froude
+  number the water under a short patch rises (the depression is carried by the wave
+  behind).
 - Mean power put into the water per unit beam. In the body frame the cushion does
   work P_c = −(ω/2) Im(V̂/p̂) |p̂|²; in the earth frame the moving patch also does
   work through its horizontal force, and the total P_e = (|p̂|²/4ρ) Σ_j |k_j| S_j²
