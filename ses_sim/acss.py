@@ -14,23 +14,32 @@ radiation memory is the integrator's direct convolution with the coupled kernels
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 import math
-from dataclasses import dataclass
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Mapping
 
 import numpy as np
 import scipy.optimize
 import xarray as xr
 
+from .acss_config import AcssVessel
 from .assembly import Layout, compile_layout
+from .errors import ConfigError, HydroDataError
 from .hull import excitation_at
-from .hydro.cushion_modes import HEAD_SEAS
+from .hydro.acss_barge import HEAD_SEAS, barge_of, without_modes
+from .hydro.dataset import read_hydro, write_hydro
 from .hydro.kernels import ogilvie_check, retardation_kernels
 from .integrator import STATUS_OK
-from .subsystems.closed_cushion import ClosedCushion
+from .mcap_log import LogWriter
+from .run import BREAKING_STEEPNESS, package_versions
+from .subsystems.closed_cushion import WALL_C_D, ClosedCushion
 from .subsystems.generalized_body import GeneralizedBody, dof_states
-from .waves import WaveComponents, calm
+from .waves import WaveComponents, calm, sea_record
 from .waves.table import wave_table
 
 LOG = logging.getLogger(__name__)
@@ -74,7 +83,8 @@ class AcssModel:
         return y
 
 
-def acss_model(data: xr.Dataset, dt_s: float, kernel_duration_s: float = DEFAULT_KERNEL_DURATION_S) -> AcssModel:
+def acss_model(data: xr.Dataset, dt_s: float, kernel_duration_s: float = DEFAULT_KERNEL_DURATION_S,
+               c_d: float = WALL_C_D) -> AcssModel:
     """Subsystems, layout and kernels of a coupled BEM dataset for time step ``dt_s``.
 
     Parameters
@@ -87,13 +97,15 @@ def acss_model(data: xr.Dataset, dt_s: float, kernel_duration_s: float = DEFAULT
         Integrator time step [s].
     kernel_duration_s : float
         Length of the radiation kernels [s].
+    c_d : float
+        Discharge coefficient of the gaps under the walls.
     """
     t = np.arange(0.0, kernel_duration_s + 0.25 * dt_s, 0.5 * dt_s)
     kernels = retardation_kernels(data, t)
     dims = ("time", "influenced_dof", "radiating_dof")
     k_half = np.ascontiguousarray(kernels["K"].transpose(*dims).values.real)
     body = GeneralizedBody(data, k_half[0])
-    layout = Layout([body] + [ClosedCushion(data, str(c)) for c in data.cushion.values])
+    layout = Layout([body] + [ClosedCushion(data, str(c), c_d) for c in data.cushion.values])
     return AcssModel(data, layout, layout.default_parameters(), k_half, ogilvie_check(data, kernels), dt_s)
 
 
@@ -202,3 +214,136 @@ def decay_fit(t: np.ndarray, x: np.ndarray, floor: float = 0.1) -> tuple[float, 
     (_, _, _, omega_d, sigma), _ = scipy.optimize.curve_fit(model, t, x, p0=start)
     omega_n = math.hypot(omega_d, sigma)
     return omega_n, sigma / omega_n
+
+
+# --------------------------------------------------------------------------- a vessel file's barge
+#: the settings a coupled data file must have been solved with to serve a vessel file
+_DATA_SETTINGS = ("basis", "n_x", "n_y", "panel_size_m")
+
+
+def build_acss_data(vessel: AcssVessel, path: str | Path, progress: bool = True) -> Path:
+    """Solve the coupled BEM of a vessel file's barge (Capytaine) and write it to ``path`` (NetCDF).
+
+    The mesh, modes and frequencies are the file's ``[hydro]`` and ``[modes]``; the
+    file is written under a temporary name and renamed, so a failed solve leaves none.
+    """
+    from .hydro.cushion_modes import solve_cushion_modes
+
+    path = Path(path)
+    data = solve_cushion_modes(vessel.structure(), np.array(vessel.omega_rad_s()), vessel.hydro.panel_size_m,
+                               basis=vessel.modes.basis, n_x=vessel.modes.n_x, n_y=vessel.modes.n_y,
+                               progress=progress)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    try:
+        write_hydro(data, tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def read_acss_data(vessel: AcssVessel) -> tuple[xr.Dataset, str]:
+    """The coupled data of a vessel file (its modes switched off if ``modes.enabled`` is false), and its sha256.
+
+    Raises :class:`HydroDataError` when the file is missing, unreadable, or solved for
+    another barge or other modes than the vessel file's.
+    """
+    path = vessel.hydro_path()
+    fix = f"build it with `ses-sim hydro build {vessel.source_path or vessel.name}`"
+    if path is None:
+        raise HydroDataError(f"{vessel.name}: hydro.file: no coupled BEM data file named: {fix}")
+    try:
+        raw = path.read_bytes()
+        data = read_hydro(path)
+    except (OSError, ValueError, KeyError) as err:
+        raise HydroDataError(f"hydro.file: {path}: cannot be read ({err}): {fix}") from None
+    if "air_volume_change" not in data:
+        raise HydroDataError(f"hydro.file: {path}: not the coupled data of a barge and its cushion modes: {fix}")
+    built = barge_of(data)
+    if built != vessel.structure():
+        differ = [k for k, v in asdict(vessel.structure()).items() if getattr(built, k) != v]
+        raise HydroDataError(f"hydro.file: {path} was solved for another barge ({', '.join(differ)} differ): {fix}")
+    wanted = {"basis": vessel.modes.basis, "n_x": vessel.modes.n_x, "n_y": vessel.modes.n_y,
+              "panel_size_m": vessel.hydro.panel_size_m}
+    if vessel.modes.basis == "panels":
+        wanted.pop("n_x"), wanted.pop("n_y")
+    for key, value in wanted.items():
+        built_with = data.attrs[key]
+        built_with = built_with.item() if isinstance(built_with, np.generic) else built_with
+        if built_with != value:
+            raise HydroDataError(f"hydro.file: {path} was solved with {key} = {built_with!r}, the vessel file "
+                                 f"asks for {value!r}: {fix}")
+    if not vessel.modes.enabled:
+        data = without_modes(data)
+    return data, hashlib.sha256(raw).hexdigest()
+
+
+def check_acss_sea(sea: WaveComponents, data: xr.Dataset) -> None:
+    """Refuse waves outside the coupled data's frequencies, or a regular wave that would break."""
+    if sea.n_components == 0:
+        return
+    w = data.omega.values
+    if sea.omega.min() < w[0] or sea.omega.max() > w[-1]:
+        raise ConfigError(f"sea: wave frequencies {sea.omega.min():.3g}-{sea.omega.max():.3g} rad/s leave the BEM "
+                          f"data's {w[0]:.3g}-{w[-1]:.3g} rad/s: a period from {2 * math.pi / w[-1]:.3g} to "
+                          f"{2 * math.pi / w[0]:.3g} s")
+    steepness = float(np.max(sea.amplitude * sea.wavenumber / math.pi))
+    if sea.kind == "regular" and steepness > BREAKING_STEEPNESS:
+        raise ConfigError(f"sea: a regular wave of H/λ = {steepness:.3g} is steeper than the breaking limit 1/7: "
+                          "lower --height or lengthen --period")
+
+
+def run_acss(vessel: AcssVessel, sea: WaveComponents, duration_s: float, dt_s: float, *, ramp_s: float = 0.0,
+             initial: Mapping[str, float] | None = None, log_path: str | Path | None = None,
+             log_rate_hz: float = 100.0, data: tuple[xr.Dataset, str] | None = None) -> AcssRun:
+    """Run a vessel file's barge and, with ``log_path``, write an MCAP log of every channel.
+
+    The log's metadata hold the vessel file's text, the sea (every component), the run
+    options, the data file's sha256 and the versions, like a ship's log. ``data`` is
+    :func:`read_acss_data`'s result if already read.
+    """
+    data, sha256 = read_acss_data(vessel) if data is None else data
+    check_acss_sea(sea, data)
+    log_every = max(1, round(1.0 / (log_rate_hz * dt_s)))
+    model = acss_model(data, dt_s, vessel.hydro.kernel_duration_s, c_d=vessel.walls.c_d)
+    run = simulate_acss(model, duration_s, sea=sea, initial=initial, ramp_s=ramp_s, log_every=log_every)
+    if log_path is not None:
+        write_acss_log(log_path, model, run, metadata={
+            "vessel": {"name": vessel.name, "kind": "acss", "toml": vessel.source_text or "",
+                       "source_path": vessel.source_path or ""},
+            "sea": sea_record(sea, 0.0),
+            "run": {"duration_s": repr(duration_s), "dt_s": repr(dt_s), "ramp_s": repr(ramp_s),
+                    "log_rate_hz": repr(1.0 / (log_every * dt_s)), "initial": json.dumps(dict(initial or {}))},
+            "hydro": {"source": str(vessel.hydro_path()), "sha256": sha256, "dofs": json.dumps(list(model.dofs)),
+                      "kernel_lags": str(model.kernel_half.shape[0]),
+                      "ogilvie_added_mass_error": repr(model.ogilvie.attrs["max_added_mass_error"])},
+            "status": {"status": run.status, "message": run.message},
+            "versions": package_versions(),
+        })
+    return run
+
+
+def write_acss_log(path: str | Path, model: AcssModel, run: AcssRun, metadata: dict[str, dict[str, str]]) -> None:
+    """The run's channels as an MCAP log, one group per plot panel (:class:`ses_sim.mcap_log.LogWriter`)."""
+    groups: dict[str, tuple[list[str], list[str]]] = {}
+    for ch in model.layout.channels:
+        names, units = groups.setdefault(ch.panel, ([], []))
+        names.append(ch.name)
+        units.append(ch.units)
+    tr = run.traces
+    with LogWriter(path, groups, metadata=metadata) as log:
+        for group, (names, _) in groups.items():
+            log.write(group, tr.time.values, np.stack([tr[n].values for n in names], axis=1))
+
+
+def acss_summary(vessel: AcssVessel, run: AcssRun, after_s: float = 0.0) -> str:
+    """A table of the run's motions, modes and cushion pressures after ``after_s``: mean, RMS about it, extremes."""
+    tr = run.traces.sel(time=slice(after_s, None))
+    rows = [f"{vessel.name}: {run.status} ({tr.sizes['time']} samples from t = {after_s:g} s)",
+            f"{'channel':<28}{'units':>8}{'mean':>12}{'std':>12}{'min':>12}{'max':>12}"]
+    for name, var in tr.data_vars.items():
+        if var.attrs["units"] in ("m", "rad", "Pa", "m^3", "kg/s") and not name.startswith("wave_"):
+            x = var.values
+            rows.append(f"{name:<28}{var.attrs['units']:>8}{x.mean():12.4g}{x.std():12.4g}{x.min():12.4g}"
+                        f"{x.max():12.4g}")
+    return "\n".join(rows)

@@ -76,8 +76,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--from", dest="from_log", type=Path, default=None, metavar="RUN.mcap",
                    help="run the exact case a log records (its vessel, sea and options); other options are ignored "
                    "except --out, --rerun and --quiet")
-    r.add_argument("--sea", choices=["calm", "regular", "jonswap", "pm"], default="jonswap",
-                   help="sea state: calm water, a regular wave, or an irregular JONSWAP / Pierson-Moskowitz sea")
+    r.add_argument("--sea", choices=["calm", "regular", "jonswap", "pm"], default=None,
+                   help="sea state: calm water, a regular wave, or an irregular JONSWAP / Pierson-Moskowitz sea "
+                   "(default: jonswap for a ship, calm for an air-cushion supported structure)")
     r.add_argument("--height", type=float, default=0.5, help="regular wave height, crest to trough [m]")
     r.add_argument("--period", type=float, default=4.0, help="regular wave period [s]")
     r.add_argument("--hs", type=float, default=0.5, help="significant wave height of the irregular sea [m]")
@@ -184,7 +185,7 @@ def _parser() -> argparse.ArgumentParser:
 def _sea(args, vessel, options):
     from .run import head_sea
 
-    return head_sea(vessel, args.sea, options, height_m=args.height, period_s=args.period, hs_m=args.hs,
+    return head_sea(vessel, args.sea or "jonswap", options, height_m=args.height, period_s=args.period, hs_m=args.hs,
                     tp_s=args.tp, gamma=args.gamma, seed=args.seed, accept_cut=args.accept_spectrum_cut)
 
 
@@ -268,6 +269,73 @@ def _overridden(vessel, args):
     return vessel
 
 
+def _is_acss(name_or_path) -> bool:
+    """Whether a vessel argument names an air-cushion supported structure (``kind = "acss"``)."""
+    from .config import read_vessel_file, vessel_kind
+
+    return vessel_kind(read_vessel_file(name_or_path)[1]) == "acss"
+
+
+#: `ses-sim run` options an air-cushion supported structure takes (the others are a ship's)
+ACSS_RUN_OPTIONS = ("sea", "height", "period", "duration", "dt", "log_rate", "ramp", "out", "initial_heave",
+                    "initial_pitch", "quiet")
+
+
+def _refuse_acss_log(path: Path, what: str) -> None:
+    """One line for a log of an air-cushion supported structure where only a ship's is taken so far."""
+    from .errors import ConfigError
+    from .mcap_log import LogFileError, read_metadata
+
+    try:
+        kind = read_metadata(path).get("vessel", {}).get("kind", "ses")
+    except LogFileError:
+        return                                      # the command's own reading says what is wrong
+    if kind == "acss":
+        raise ConfigError(f"{path}: the log of an air-cushion supported structure: {what} takes a ship's log "
+                          "only so far (read it with ses_sim.mcap_log.read_log)")
+
+
+def _cmd_run_acss(args) -> int:
+    """`ses-sim run` of an air-cushion supported structure: calm water or a regular head wave at zero speed."""
+    from . import waves
+    from .acss import acss_summary, read_acss_data, run_acss, static_deflection
+    from .acss_config import load_acss
+    from .errors import ConfigError
+
+    defaults = vars(_parser().parse_args(["run"]))
+    ship_only = [k for k, v in vars(args).items() if k in defaults and k not in ACSS_RUN_OPTIONS
+                 and k != "vessel" and v != defaults[k]]
+    if ship_only:
+        option = "--" + ship_only[0].replace("_", "-")
+        raise ConfigError(f"{option}: not an option of an air-cushion supported structure (a ship's); it takes "
+                          "--sea calm|regular, --height, --period, --duration, --dt, --log-rate, --ramp, "
+                          "--initial-heave, --initial-pitch, --out")
+    args.sea = args.sea or "calm"
+    if args.sea not in ("calm", "regular"):
+        raise ConfigError(f"--sea {args.sea}: an air-cushion supported structure runs in calm water or a regular "
+                          "wave so far: --sea calm or --sea regular")
+    check_ranges(args, RUN_OPTION_RANGES)
+    vessel = load_acss(args.vessel)
+    out = args.out if args.out is not None else Path(f"{vessel.name}.mcap")
+    check_output("--out", out, "run log (MCAP)", inputs=(vessel.source_path, vessel.hydro_path()))
+    sea = waves.calm() if args.sea == "calm" else waves.regular(args.height, args.period,
+                                                               g=vessel.environment.g_m_s2)
+    data, sha256 = read_acss_data(vessel)
+    initial: dict[str, float] = {}
+    for dof, value in (("Heave", args.initial_heave), ("Pitch", math.radians(args.initial_pitch))):
+        if value != 0.0:  # released from the static deflection under a load on the DOF
+            for name, v in static_deflection(data, dof, value).items():
+                initial[name] = initial.get(name, 0.0) + v
+    run = run_acss(vessel, sea, args.duration, args.dt, ramp_s=args.ramp if sea.n_components else 0.0,
+                   initial=initial, log_path=out, log_rate_hz=args.log_rate, data=(data, sha256))
+    if run.status != "completed":
+        print(f"ses-sim: error: {run.message} (the log up to it: {out})", file=sys.stderr)
+        return 2
+    print(acss_summary(vessel, run, after_s=args.ramp if sea.n_components else 0.0))
+    print(f"log written: {out}")
+    return 0
+
+
 def _run_case(args):
     """The vessel, sea and options of ``ses-sim run`` from its arguments (or from ``--from``)."""
     from dataclasses import replace
@@ -279,6 +347,7 @@ def _run_case(args):
     if args.from_log is not None:
         if not args.from_log.is_file():
             raise ConfigError(f"--from: {args.from_log}: no such log file")
+        _refuse_acss_log(args.from_log, "--from")
         vessel, sea, options = case_from_log(args.from_log)
         return vessel, sea, replace(options, progress=not args.quiet, keep_traces=False)
     vessel = load_vessel(args.vessel)
@@ -300,6 +369,8 @@ def _cmd_run(args) -> int:
     from .run import COMPLETED, STOPPED, simulate
     from .summary import summary_table
 
+    if args.from_log is None and _is_acss(args.vessel):
+        return _cmd_run_acss(args)
     vessel, sea, options = _run_case(args)
     out = args.out if args.out is not None else Path(f"{vessel.name}.mcap")
     check_output("--out", out, "run log (MCAP)", inputs=(vessel.source_path, vessel.hydro_path(), args.from_log))
@@ -403,6 +474,7 @@ def _cmd_stats(args) -> int:
 
     if not args.log.is_file():
         raise ConfigError(f"{args.log}: no such log file")
+    _refuse_acss_log(args.log, "stats")
     stations = {}
     for item in args.station:
         name, _, x = item.partition("=")
@@ -492,6 +564,7 @@ def _cmd_replay(args) -> int:
 
     if not args.log.is_file():
         raise ConfigError(f"{args.log}: no such log file")
+    _refuse_acss_log(args.log, "replay")
     if args.save is not None:
         check_output("--save", args.save, "Rerun recording (.rrd)", inputs=(args.log,))
         mode = "save"
@@ -508,10 +581,11 @@ def _cmd_replay(args) -> int:
 
 
 def _cmd_vessels(args) -> int:
+    from .acss_config import load_acss
     from .config import builtin_vessels, load_vessel
 
-    for name in builtin_vessels():
-        print(f"{name:12s} {load_vessel(name).description}")
+    for name in builtin_vessels(None):
+        print(f"{name:12s} {(load_acss if _is_acss(name) else load_vessel)(name).description}")
     return 0
 
 
@@ -521,6 +595,14 @@ def _cmd_show(args) -> int:
     from .model import assemble
     from .summary import equilibrium_table
 
+    if _is_acss(args.vessel):
+        from .acss_config import load_acss
+        from .hydro.acss_barge import barge_particulars
+
+        vessel = load_acss(args.vessel)
+        print(vessel.source_text)
+        print("\n".join(f"{k:<24}{v:.6g}" for k, v in barge_particulars(vessel.structure()).items()))
+        return 0
     vessel = load_vessel(args.vessel)
     print(vessel_toml_text(vessel))
     print(equilibrium_table(solve_equilibrium(assemble(vessel))))
@@ -538,6 +620,21 @@ def _cmd_hydro(args) -> int:
         except ImportError:
             raise ConfigError("hydro build: the BEM needs Capytaine, which is not installed: "
                               "pip install \"ses-sim[bem]\", or \".[bem]\" in a source tree (running a vessel with a hydro file does not need it)") from None
+        if _is_acss(args.vessel):
+            from .acss import build_acss_data
+            from .acss_config import load_acss
+
+            vessel = load_acss(args.vessel)
+            if args.out is None and vessel.source_path is not None and is_builtin(vessel.source_path):
+                raise ConfigError(f"hydro build {args.vessel}: the built-in vessel's data file ships with the "
+                                  "package and is not rebuilt in place: give --out FILE.nc (and point hydro.file "
+                                  "of a copy of the vessel file at it)")
+            target = args.out if args.out is not None else vessel.hydro_path()
+            if target is None:
+                raise ConfigError(f"hydro build {args.vessel}: give --out FILE.nc, or hydro.file in the vessel file")
+            check_output("--out", Path(target), "hydro file (NetCDF)", inputs=(vessel.source_path,))
+            print(f"hydro data written: {build_acss_data(vessel, target)}")
+            return 0
         vessel = load_vessel(args.vessel)
         if args.out is None and vessel.source_path is not None and is_builtin(vessel.source_path):
             raise ConfigError(f"hydro build {args.vessel}: the built-in vessel's hydro file ships with the package "

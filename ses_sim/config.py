@@ -432,29 +432,55 @@ def is_builtin(path: str | Path) -> bool:
     return Path(path).resolve().parent == Path(str(resources.files("ses_sim.vessels"))).resolve()
 
 
-def builtin_vessels() -> list[str]:
-    """Names of the vessels shipped with the package."""
+#: the kinds of craft a vessel file describes: a surface effect ship (no ``kind`` key), or
+#: an air-cushion supported structure (``kind = "acss"``, :mod:`ses_sim.acss_config`)
+VESSEL_KINDS = ("ses", "acss")
+
+
+def vessel_kind(text: str) -> str:
+    """The ``kind`` a vessel TOML text declares ("ses" when it declares none)."""
+    try:
+        kind = tomllib.loads(text).get("kind", "ses")
+    except tomllib.TOMLDecodeError:
+        return "ses"                    # the ship's loader reports the file's syntax error
+    return kind if isinstance(kind, str) else "ses"
+
+
+def builtin_vessels(kind: str | None = "ses") -> list[str]:
+    """Names of the vessels shipped with the package, of one kind (None: all)."""
     files = resources.files("ses_sim.vessels")
-    return sorted(p.name[: -len(".toml")] for p in files.iterdir() if p.name.endswith(".toml"))
+    names = sorted(p.name[: -len(".toml")] for p in files.iterdir() if p.name.endswith(".toml"))
+    if kind is None:
+        return names
+    return [n for n in names if vessel_kind((files / f"{n}.toml").read_text(encoding="utf-8")) == kind]
 
 
-def load_vessel(name_or_path: str | Path) -> Vessel:
-    """Load a built-in vessel by name or a TOML file by path."""
+def read_vessel_file(name_or_path: str | Path) -> tuple[Path, str]:
+    """The path and text of a built-in vessel by name, or of a TOML file by path."""
     s = str(name_or_path)
     if s.endswith(".toml") or Path(s).exists():
         path = Path(s)
         if not path.is_file():
             raise ConfigError(f"{s}: no such vessel file")
-    elif s in builtin_vessels():
+    elif s in builtin_vessels(None):
         path = Path(str(resources.files("ses_sim.vessels") / f"{s}.toml"))
     else:
-        raise ConfigError(f"unknown vessel '{s}': built-ins are {', '.join(builtin_vessels())}, or give a .toml path")
+        raise ConfigError(f"unknown vessel '{s}': built-ins are {', '.join(builtin_vessels(None))}, or give a "
+                          ".toml path")
     try:
-        text = path.read_text(encoding="utf-8")
+        return path, path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise ConfigError(f"{path}: not a UTF-8 text file: save the vessel TOML as UTF-8") from None
     except OSError as err:
         raise ConfigError(f"{path}: cannot be read ({err.strerror})") from None
+
+
+def load_vessel(name_or_path: str | Path) -> Vessel:
+    """Load a built-in surface effect ship by name or a TOML file by path."""
+    path, text = read_vessel_file(name_or_path)
+    if vessel_kind(text) == "acss":
+        raise ConfigError(f"{path.name}: an air-cushion supported structure (kind = \"acss\"): only "
+                          "`ses-sim run`, `show` and `hydro build` take it so far")
     return vessel_from_toml(text, source=str(path.name), source_path=str(path))
 
 

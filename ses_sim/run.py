@@ -137,7 +137,8 @@ class RunResult:
         return self.status == COMPLETED
 
 
-def _versions() -> dict[str, str]:
+def package_versions() -> dict[str, str]:
+    """The versions of this package and of what it runs on, as the log records them."""
     import importlib.metadata as md
 
     out = {}
@@ -371,7 +372,7 @@ def run_metadata(vessel: Vessel, sea: WaveComponents, options: RunOptions, equil
             "heave_m": repr(equilibrium.heave_m), "trim_rad": repr(equilibrium.trim_rad),
             "p_cushion_pa": repr(equilibrium.p_cushion_pa), "p_bag_pa": repr(equilibrium.p_bag_pa),
         },
-        "versions": _versions(),
+        "versions": package_versions(),
         "hydro": {
             "source": "" if hydro is None else hydro.source,
             "sha256": "" if hydro is None else hydro.sha256,

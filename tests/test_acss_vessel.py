@@ -1,0 +1,123 @@
+"""The air-cushion supported barge as a vessel file: ``acss-barge`` and ``acss-barge-2``.
+
+- the built-in files hold Pinkster et al.'s (1998) barge, and their shipped coupled data
+  are what the project's own build makes of them (a fresh Capytaine solve);
+- ``ses-sim run acss-barge`` in a regular wave writes an MCAP log whose record is the
+  vessel file and the sea, and whose heave and pitch are the frequency-domain model's;
+- bad input and the commands that take a ship only are refused in one line.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from conftest import ses_sim_cli as _cli
+from ses_sim.acss import build_acss_data, read_acss_data
+from ses_sim.acss_config import acss_from_toml, load_acss
+from ses_sim.analysis.harmonics import harmonic_fit, whole_periods
+from ses_sim.config import builtin_vessels
+from ses_sim.hydro import cushion_modes as cm
+from ses_sim.hydro.dataset import read_hydro
+from ses_sim.mcap_log import read_log, read_metadata
+from ses_sim.waves import sea_from_record
+
+
+def ses_sim_cli(*args, cwd=None):
+    r = _cli(*args, cwd=cwd)
+    return r.returncode, r.stdout, r.stderr
+
+
+@pytest.mark.parametrize("name, n_cushions", [("acss-barge", 1), ("acss-barge-2", 2)])
+def test_built_in_barges_are_the_seed_model_and_their_data_the_projects_own_build(name, n_cushions, tmp_path):
+    vessel = load_acss(name)
+    assert vessel.structure() == cm.AcssBarge.pinkster_1998(n_cushions)
+    shipped, _ = read_acss_data(vessel)
+    rebuilt = read_hydro(build_acss_data(vessel, tmp_path / "rebuilt.nc", progress=False))
+    for var in ("added_mass", "radiation_damping", "added_mass_inf", "excitation", "hydrostatic_stiffness",
+                "air_volume_change", "mode_shape"):
+        np.testing.assert_allclose(rebuilt[var].values, shipped[var].values, rtol=1e-8, atol=1e-12, err_msg=var)
+
+
+def test_the_ships_list_and_the_whole_list(tmp_path):
+    assert "acss-barge" not in builtin_vessels() and {"acss-barge", "acss-barge-2"} <= set(builtin_vessels(None))
+    code, out, err = ses_sim_cli("vessels", cwd=tmp_path)
+    assert code == 0 and "acss-barge-2" in out and "ses35" in out, err
+
+
+def test_run_writes_a_log_of_the_case_with_the_frequency_domain_motions(tmp_path):
+    omega, height = 3.5, 0.004                     # kA 0.0025
+    period = 2 * np.pi / omega
+    code, out, err = ses_sim_cli("run", "acss-barge", "--sea", "regular", "--height", str(height), "--period",
+                                 repr(period), "--duration", "50", "--dt", "0.01", "--out", "barge.mcap",
+                                 cwd=tmp_path)
+    assert code == 0, err
+    assert "pitch" in out and "log written: barge.mcap" in out
+    meta = read_metadata(tmp_path / "barge.mcap")
+    vessel = load_acss("acss-barge")
+    assert meta["vessel"]["kind"] == "acss" and meta["vessel"]["toml"] == vessel.source_text
+    assert acss_from_toml(meta["vessel"]["toml"]).structure() == vessel.structure()
+    sea = sea_from_record(meta["sea"])
+    assert sea.kind == "regular" and sea.amplitude[0] == pytest.approx(height / 2) and sea.omega[0] == pytest.approx(omega)
+    log = read_log(tmp_path / "barge.mcap")
+    t = log.time.values
+    window = whole_periods(t, omega, t[-1], 20)
+    fd = cm.response(read_acss_data(vessel)[0], [omega]).rao.sel(wave_direction=cm.HEAD_SEAS).isel(omega=0)
+    for channel, dof in (("heave", "Heave"), ("pitch", "Pitch")):
+        first = harmonic_fit(t[window], log[channel].values[window], omega, 3).first / (height / 2)
+        assert abs(first - complex(fd.sel(dof=dof))) < 0.02 * abs(complex(fd.sel(dof=dof))), channel
+    # the log's other commands refuse it in one line
+    for command in (("replay", "barge.mcap", "--save", "x.rrd"), ("stats", "barge.mcap"),
+                    ("run", "--from", "barge.mcap", "--out", "again.mcap")):
+        code, _, err = ses_sim_cli(*command, cwd=tmp_path)
+        assert code == 2 and "air-cushion supported structure" in err and "Traceback" not in err, command
+
+
+def _copy(tmp_path, edit):
+    vessel = load_acss("acss-barge")
+    text = edit(vessel.source_text.replace('file = "acss-barge.modes.nc"', f'file = "{vessel.hydro_path()}"'))
+    path = tmp_path / "barge.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("args, expected", [
+    (("--sea", "jonswap"), "--sea jonswap"),
+    (("--speed-kn", "3"), "--speed-kn: not an option"),
+    (("--sea", "regular", "--period", "30"), "leave the BEM data"),
+    (("--sea", "regular", "--height", "0.5", "--period", "1.0"), "breaking limit"),
+    (("--duration", "nan"), "--duration"),
+])
+def test_bad_run_options_are_refused_in_one_line(args, expected, tmp_path):
+    code, out, err = ses_sim_cli("run", "acss-barge", *args, "--out", "x.mcap", cwd=tmp_path)
+    assert code == 2 and expected in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert not (tmp_path / "x.mcap").exists()
+
+
+@pytest.mark.parametrize("edit, expected", [
+    (lambda t: t.replace("n_x = 2", "n_x = 3"), "was solved with n_x = 2"),
+    (lambda t: t.replace("kg_m = 0.30", "kg_m = 0.31"), "another barge (kg_m differ)"),
+    (lambda t: t.replace("kxx_m = 0.223", "kxx_m = 0.223\nkzz_m = 0.3"), "barge.kzz_m: unknown key"),
+    (lambda t: t.replace("inner_level_m = 0.05", "inner_level_m = 0.2"), "inner_level_m=0.2 must be above"),
+    (lambda t: t.replace("n_cushions = 1", "n_cushions = 3"), "barge.n_cushions"),
+])
+def test_bad_vessel_files_are_refused_in_one_line(edit, expected, tmp_path):
+    path = _copy(tmp_path, edit)
+    code, out, err = ses_sim_cli("run", str(path), "--sea", "calm", "--duration", "1", "--out", "x.mcap",
+                                 cwd=tmp_path)
+    assert code == 2 and expected in err and "Traceback" not in err, err
+
+
+def test_ship_commands_refuse_the_barge_in_one_line(tmp_path):
+    code, _, err = ses_sim_cli("rao", "acss-barge", cwd=tmp_path)
+    assert code == 2 and "air-cushion supported structure" in err and "Traceback" not in err, err
+
+
+def test_modes_switched_off_in_the_file_run_the_rigid_surface(tmp_path):
+    vessel = acss_from_toml(load_acss("acss-barge").source_text.replace("enabled = true", "enabled = false"),
+                            source_path=load_acss("acss-barge").source_path)
+    data, _ = read_acss_data(vessel)
+    assert list(data.radiating_dof.values) == ["Heave", "Roll", "Pitch"]
+    assert dataclasses.asdict(cm.barge_of(data)) == dataclasses.asdict(vessel.structure())
