@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ..hydro.cushion_modes import barge_of
+from ..hydro.acss_barge import barge_of
 from ..plenum import air_density, excess_pressure, orifice_flow
 from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, kernel
 from .generalized_body import dof_states, force_sum, row_dot
