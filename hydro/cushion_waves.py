@@ -1,8 +1,8 @@
 """Waves made by an oscillating uniform pressure on a 2-D strip moving at constant speed.
 
 The water under an SES cushion is pushed down by the oscillating part of the cushion
-pressure, which changes the cushion air volume (docs/cushion_waves.md; Söding's
-"oscillating waves due to cushion pressure oscillations", 2-D flow in vertical
+pressure, which changes the cushion air volume (docs/model.md, "Cushion-generated
+waves"; Söding's "oscillating waves due to cushion pressure oscillations", 2-D flow in vertical
 longitudinal planes between the hulls). This module gives, per unit beam and per unit
 pressure amplitude, the displaced water volume under the strip and its first moment,
 exactly (linear, deep water, ideal flow), the surface elevation at the strip's two
@@ -86,7 +86,7 @@ Limits and signs
 
 Assumptions: linear, deep water, 2-D (no side leakage of waves; the side hulls are
 not modelled as walls), uniform pressure over the strip, inviscid. See
-docs/cushion_waves.md for the derivation in full.
+docs/model.md, "Cushion-generated waves" for the derivation in full.
 """
 
 from __future__ import annotations
@@ -657,7 +657,8 @@ def fit_state_space(omega_rad_s, response, dc_value: float, *, order: int | None
     ss = PatchStateSpace(a=a, b=b, c=coef * scale, d=0.0, dc_value=float(dc_value),
                          omega_fit=w.copy(), max_rel_error=max_err, rms_rel_error=rms_err)
     if max_err > tolerance:
-        log.warning("cushion-wave fit: order %d reaches max relative error %.3g > %.3g",
+        # the caller decides whether that is an error (ses_sim.subsystems.cushion_waves: it is)
+        log.info("cushion-wave fit: order %d reaches max relative error %.3g > %.3g",
                     ss.order, max_err, tolerance)
     else:
         log.info("cushion-wave fit: order %d, max relative error %.3g", ss.order, max_err)
@@ -740,7 +741,7 @@ def cushion_wave_dataset(omega_e_rad_s, speeds_m_s, x_aft_m: float, x_fwd_m: flo
                "x_fwd_m": float(x_fwd_m), "length_m": length, "rho": rho, "g": g,
                "quasi_static_volume": length / (rho * g),
                "model": "2-D linear deep-water pressure strip, Rayleigh radiation condition "
-                        "(docs/cushion_waves.md)"})
+                        "(docs/model.md, 'Cushion-generated waves')"})
     ds["quasi_static_volume"] = xr.DataArray(length / (rho * g), attrs={"units": "m^2/Pa"})
     if beam_m is not None:
         ds["volume_3d"] = (dims, float(beam_m) * vol, {"units": "m^3/Pa",

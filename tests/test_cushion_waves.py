@@ -20,7 +20,7 @@ L_SES, U_SES = 28.0, 25.72                 # ses35 cushion length [m] and 50 kn 
 
 
 def h_zero_speed(q):
-    """h at U = 0 from the sine and cosine integrals, q = ω²L/g (docs/cushion_waves.md)."""
+    """h at U = 0 from the sine and cosine integrals, q = ω²L/g (docs/model.md, "Cushion-generated waves")."""
     si, ci = sici(q)
     re = 2 / (np.pi * q) * (np.cos(q) * ci + np.sin(q) * (si + np.pi / 2) - np.log(q) - np.euler_gamma)
     return re - 4j / q * np.sin(q / 2) ** 2
@@ -167,7 +167,7 @@ def test_energy_radiated_waves():
         if u == 0:
             np.testing.assert_allclose(cushion, earth, rtol=1e-12)
     # At 50 kn the wave with σ < 0 carries negative body-frame energy, and the work of
-    # the cushion on the water changes sign with frequency (docs/cushion_waves.md).
+    # the cushion on the water changes sign with frequency (docs/model.md, "Cushion-generated waves").
     _, cushion = wave_power(omega, U_SES, -14.0, 14.0)
     assert np.any(cushion < 0) and np.any(cushion > 0)
 

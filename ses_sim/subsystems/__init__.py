@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Callable
 
-from . import (bag_plenum, bow_fingers, cushion, excitation, fans, hydrostatics, radiation, rigid_body,
-               stern_bag, vent_valves)
+from . import (bag_plenum, bow_fingers, cushion, cushion_waves, excitation, fans, hydrostatics, radiation,
+               rigid_body, stern_bag, vent_valves)
 
 if TYPE_CHECKING:
     from ..config import Vessel
@@ -31,6 +31,7 @@ REGISTRY: list[Factory] = [
     bow_fingers.make,
     cushion.make,
     stern_bag.make,
+    cushion_waves.make,
     bag_plenum.make,
     radiation.make,
     excitation.make,

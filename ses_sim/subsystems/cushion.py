@@ -2,10 +2,12 @@
 
 The state is the cushion's air mass; the adiabatic law gives the pressure from mass
 and volume. The volume is the footprint times the air height above the depressed
-inner water level, less the incident wave under the footprint and the volume the
-stern bag takes. The footprint runs from the bag's lower edge to the forward end the
-bow fingers give (longer when they bend back). The uniform pressure lifts the craft
-at the footprint's centroid. Air flows in and out through the summed signal
+inner water level, less the incident wave under the footprint and the volumes other
+subsystems take from it (the summed signal ``cushion_volume_taken``: the stern bag's,
+and the cushion-generated waves' with ``cushion.water_response = "strip2d"``). The
+footprint runs from the bag's lower edge to the forward end the bow fingers give
+(longer when they bend back). The uniform pressure lifts the craft at the footprint's
+centroid. Air flows in and out through the summed signal
 ``mdot_cushion``, to which fans and the bag's feed holes contribute; the seal gaps
 and vent valves add their volume flows to ``q_outflow_cushion``, which leaves at the
 cushion's outflow density.
@@ -52,7 +54,7 @@ def outflow_mass(rho_outflow: float, q_outflow: float) -> float:
 @kernel
 def cushion_air(x_aft: float, x_bow_edge: float, beam: float, wet_deck: float, depression: float,
                 v_min: float, p_ambient: float, rho_air: float, kappa: float, x_fwd: float, z3: float,
-                z5: float, wave_integral: float, wave_bow: float, bag_volume_taken: float,
+                z5: float, wave_integral: float, wave_bow: float, volume_taken: float,
                 air_mass: float) -> tuple[float, float, float, float, float, float, float, float]:
     """Footprint, volume, density and pressure of the cushion, and its lift.
 
@@ -67,7 +69,7 @@ def cushion_air(x_aft: float, x_bow_edge: float, beam: float, wet_deck: float, d
     area = beam * (x_fwd - x_aft)
     x_c = 0.5 * (x_fwd + x_aft)
     wave_volume = wave_integral + beam * (x_fwd - x_bow_edge) * wave_bow
-    volume = area * (wet_deck + depression + z3 - x_c * z5) - wave_volume - bag_volume_taken
+    volume = area * (wet_deck + depression + z3 - x_c * z5) - wave_volume - volume_taken
     volume = max(volume, v_min)
     rho = air_mass / volume
     p = excess_pressure(rho, p_ambient, rho_air, kappa)
@@ -98,7 +100,7 @@ class Cushion(Subsystem):
     def stages(self):
         return (Stage(cushion_air, ("p.x_aft", "p.x_bow_edge", "p.beam", "p.wet_deck", "p.depression", "p.v_min",
                                     "p.p_ambient", "p.rho_air", "p.kappa", "x_cushion_fwd", "z3", "z5",
-                                    "cushion_wave_integral", "wave_bow_seal", "bag_cushion_volume",
+                                    "cushion_wave_integral", "wave_bow_seal", "cushion_volume_taken",
                                     "air_mass_cushion"),
                       ("cushion_area", "cushion_x_centroid", "v_cushion", "rho_cushion", "p_cushion",
                        "rho_cushion_outflow", "f_cushion_heave", "f_cushion_pitch")),
@@ -109,7 +111,9 @@ class Cushion(Subsystem):
     def sums(self):
         # q_outflow_cushion: volume flows from the cushion to the atmosphere (seal gaps,
         # vents), all at the cushion's outflow density
-        return ("mdot_cushion", "q_outflow_cushion", "q_fan_cushion", "mdot_fan_cushion")
+        # cushion_volume_taken: volumes that are not the cushion's air (the stern bag's; the
+        # water its pressure pushes down, with cushion.water_response = "strip2d", negative)
+        return ("mdot_cushion", "q_outflow_cushion", "q_fan_cushion", "mdot_fan_cushion", "cushion_volume_taken")
 
     def contributions(self):
         return (Contribution("f_cushion_heave", "force_heave"), Contribution("f_cushion_pitch", "force_pitch"),

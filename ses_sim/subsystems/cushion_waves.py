@@ -1,28 +1,33 @@
-"""Cushion-generated waves (prototype, not registered): the water the oscillating cushion pressure pushes away.
+"""Cushion-generated waves: the water the oscillating cushion pressure pushes away (Söding 1995).
 
-The 2-D pressure-strip response of :mod:`ses_sim.hydro.cushion_waves` (docs/cushion_waves.md),
-fitted as ``ẋ = A x + B (p_c − p_ref)``, ``V_w = beam · C x`` (strictly proper: no
-algebraic loop with the cushion's adiabatic law), gives the volume V_w [m³] by which the
-water under the cushion sits lower than the static depression p_ref/(ρg) the cushion
-already has. The cushion's air volume must grow by V_w: this subsystem contributes
-``−V_w`` to a summed signal of volume *taken* from the cushion (``volume_sum``). The
-built-in cushion (:mod:`ses_sim.subsystems.cushion`) declares no such sum yet, so the
-subsystem is not in the registry; see docs/cushion_waves.md ("Coupling") for the plan.
+With ``cushion.water_response = "strip2d"`` the water under the cushion also responds to
+the cushion pressure's oscillations: the 2-D pressure-strip response of
+:mod:`ses_sim.hydro.cushion_waves` at the craft's speed (docs/model.md, "Cushion-generated
+waves"), fitted as ``ẋ = A x + B (p_c − p_c0)``, ``V_w = beam · C x`` (strictly proper: no
+algebraic loop with the cushion's adiabatic law), is the volume V_w [m³] by which the
+water under the cushion sits lower than the static depression p_c0/(ρg). The cushion's
+air volume grows by V_w: this subsystem contributes ``−V_w`` to the cushion's summed
+signal ``cushion_volume_taken``.
 
 One state per fitted pole (conjugate pairs as 2×2 blocks), one stage per state, each
-reading all states as a tuple (the contract's vector of signals), and one stage for
-the volume. At rest every state is zero.
+reading all states as a tuple (the contract's vector of signals), and one stage for the
+volume. At rest every state is zero, so the static equilibrium is unchanged.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+import functools
+
+from ..errors import ConfigError
 from ..hydro.cushion_waves import PatchStateSpace, fit_state_space, steady_volume, volume_transfer
 from ..subsystem import Channel, Contribution, Stage, State, Subsystem, kernel
 
 #: Default band of the fit [rad/s]: 1–20 rad/s about the ses35 cushion resonance (~11 rad/s).
 DEFAULT_BAND = (1.0, 20.0)
+#: largest accepted error of the fit, relative to the response's peak over the band
+FIT_TOLERANCE = 0.01
 
 
 @kernel
@@ -46,18 +51,34 @@ def state_rate(a, a_off: int, b, b_off: int, row: float, x, p_cushion: float, p_
 
 
 def fit_for_vessel(vessel, band: tuple[float, float] = DEFAULT_BAND, n_omega: int = 300,
-                   tolerance: float = 0.01, order: int | None = None) -> PatchStateSpace:
-    """The fitted 2-D strip response of the vessel's cushion at its speed, per unit beam [m²/Pa]."""
+                   tolerance: float = FIT_TOLERANCE) -> PatchStateSpace:
+    """The fitted 2-D strip response of the vessel's cushion at its speed, per unit beam [m²/Pa].
+
+    Raises :class:`ConfigError` when no fit reaches ``tolerance`` (at low speed the
+    response oscillates quickly in frequency, the waves of the two cushion ends).
+    """
     c, env = vessel.cushion, vessel.environment
+    fit = _fit(c.x_aft_m, c.x_fwd_m, vessel.speed_m_s, env.rho_water_kg_m3, env.g_m_s2, band, n_omega, tolerance)
+    if fit.max_rel_error > tolerance:
+        raise ConfigError(f"cushion.water_response: \"strip2d\" at {vessel.operation.speed_kn:g} kn: the 2-D "
+                          f"response cannot be fitted within {100 * tolerance:g} % ({100 * fit.max_rel_error:.1f} % "
+                          "at best; the waves of the two cushion ends make it oscillate at low speed): use "
+                          "\"incident\", or a higher speed")
+    return fit
+
+
+@functools.lru_cache(maxsize=32)
+def _fit(x_aft: float, x_fwd: float, speed: float, rho: float, g: float, band: tuple[float, float],
+         n_omega: int, tolerance: float) -> PatchStateSpace:
+    # the fit costs a few tenths of a second, and a study's cases repeat it with the same cushion
     omega = np.linspace(band[0], band[1], n_omega)
-    u = vessel.speed_m_s
-    v, _ = volume_transfer(omega, u, c.x_aft_m, c.x_fwd_m, rho=env.rho_water_kg_m3, g=env.g_m_s2)
-    dc = float(steady_volume(u, c.x_aft_m, c.x_fwd_m, rho=env.rho_water_kg_m3, g=env.g_m_s2))
-    return fit_state_space(omega, v, dc, tolerance=tolerance, order=order)
+    v, _ = volume_transfer(omega, speed, x_aft, x_fwd, rho=rho, g=g)
+    dc = float(steady_volume(speed, x_aft, x_fwd, rho=rho, g=g))
+    return fit_state_space(omega, v, dc, tolerance=tolerance)
 
 
 class CushionWaves(Subsystem):
-    """The water volume the cushion pressure oscillations displace (prototype).
+    """The water volume the cushion pressure oscillations displace.
 
     Parameters
     ----------
@@ -79,7 +100,7 @@ class CushionWaves(Subsystem):
         self._names = tuple(f"cushion_wave_x{k}" for k in range(self.fit.order))
 
     def states(self):
-        return tuple(State(n, "m^3/m/Pa·Pa", "state of the fitted cushion-wave response", f"d_{n}")
+        return tuple(State(n, "1", "state of the fitted cushion-wave response (internal scale)", f"d_{n}")
                      for n in self._names)
 
     def parameters(self):
@@ -106,5 +127,4 @@ class CushionWaves(Subsystem):
 
 
 def make(vessel) -> list[Subsystem]:
-    """Factory for the registry, once the cushion declares ``cushion_volume_taken``."""
-    return [CushionWaves(vessel)]
+    return [CushionWaves(vessel)] if vessel.cushion.water_response == "strip2d" else []

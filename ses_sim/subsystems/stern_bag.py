@@ -48,7 +48,8 @@ class SternBag(Subsystem):
 
     def contributions(self):
         return (Contribution("f_seal_heave", "force_heave"), Contribution("f_seal_pitch", "force_pitch"),
-                Contribution("q_leak_stern", "q_outflow_cushion"))
+                Contribution("q_leak_stern", "q_outflow_cushion"),
+                Contribution("bag_cushion_volume", "cushion_volume_taken"))
 
     def wave_terms(self):
         return (WaveTerm("wave_stern_seal", "elevation", x_m=self.vessel.cushion.x_aft_m),)

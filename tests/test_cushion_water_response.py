@@ -1,0 +1,116 @@
+"""The ship's cushion over a responding water surface: ``cushion.water_response = "strip2d"``.
+
+The 2-D pressure-strip response (:mod:`ses_sim.hydro.cushion_waves`) coupled into the
+cushion's volume by :mod:`ses_sim.subsystems.cushion_waves`. Checked here:
+
+- off by default, the layout has no such subsystem (and the oracle pins the bits);
+- on, the water the pressure pushes down adds to the cushion's air volume (the sign);
+- on, in a small regular head wave at 50 kn, the time loop's cushion pressure is the
+  linear model's (which linearises the same subsystem), and the water volume it logs is
+  the exact 2-D transfer function times the logged pressure;
+- on, the craft's cushion mode moves (Moulijn's comparison; the measured effect on the
+  RAOs is in docs/model.md, "Cushion-generated waves");
+- at low speed, where the response cannot be fitted, one line and exit status 2.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import ses_sim_cli
+from ses_sim import waves
+from ses_sim.analysis.harmonics import harmonic_fit, whole_periods
+from ses_sim.analysis.linear import linear_rao, natural_modes
+from ses_sim.config import load_vessel, with_value
+from ses_sim.equilibrium import equilibrium_of
+from ses_sim.hydro.cushion_waves import volume_transfer
+from ses_sim.model import assemble
+from ses_sim.run import RunOptions, simulate
+
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def ships():
+    off = load_vessel("ses35")
+    return off, with_value(off, "cushion.water_response", "strip2d", "test")
+
+
+def _wave_frequency(omega_e, speed):
+    """Head seas: ω_e = ω + ω² U / g."""
+    return (-1 + np.sqrt(1 + 4 * speed * omega_e / G)) / (2 * speed / G)
+
+
+def test_off_by_default_and_on_adds_the_subsystem(ships):
+    off, on = ships
+    assert off.cushion.water_response == "incident"
+    names = {s.name for s in assemble(off).layout.subsystems}
+    assert "cushion_waves" not in names
+    layout = assemble(on).layout
+    assert "cushion_waves" in {s.name for s in layout.subsystems}
+    assert [c.signal for c in layout.sums["cushion_volume_taken"]] == ["bag_cushion_volume", "v_cushion_waves"]
+
+
+def test_the_water_pushed_down_adds_to_the_cushion_volume(ships):
+    """Calm-water decay: the logged volume is the deck's geometry less the bag's share, plus V_w."""
+    _, on = ships
+    eq = equilibrium_of(on)
+    run = simulate(on, waves.calm(), RunOptions(duration_s=5.0, dt_s=0.002, initial_heave_m=0.05, progress=False,
+                                                keep_traces=True), equilibrium=eq)
+    tr = run.traces
+    c, env = on.cushion, on.environment
+    z3, z5 = eq.heave_m + tr["heave"].values, eq.trim_rad + tr["pitch"].values
+    depression = eq.p_cushion_pa / (env.rho_water_kg_m3 * env.g_m_s2)
+    geometric = tr.cushion_area.values * (c.wet_deck_height_m + depression + z3 - tr.cushion_x_centroid.values * z5)
+    water = tr.v_cushion_waves.values
+    assert np.abs(water).max() > 1e-3 * tr.v_cushion.values.mean()      # the water did respond
+    np.testing.assert_allclose(tr.v_cushion.values, geometric - on.stern_seal.cushion_volume_taken_m3 + water,
+                               rtol=1e-12)
+
+
+@pytest.mark.parametrize("omega_e", [8.35, 10.0])
+def test_time_loop_matches_the_linear_model_and_the_exact_2d_response(ships, omega_e):
+    _, on = ships
+    u, c = on.speed_m_s, on.cushion
+    omega = _wave_frequency(omega_e, u)
+    amplitude = 0.002
+    lin = linear_rao(on, [omega], above_data="tail")
+    p_lin = complex(lin.p_cushion.sel(complex="re").item(), lin.p_cushion.sel(complex="im").item())
+    run = simulate(on, waves.regular(2 * amplitude, 2 * np.pi / omega),
+                   RunOptions(duration_s=40.0, dt_s=0.002, ramp_s=10.0, progress=False, keep_traces=True))
+    assert run.status == "completed", run.message
+    tr = run.traces
+    t = tr.time.values
+    window = whole_periods(t, omega_e, t[-1], 40)
+    p = harmonic_fit(t[window], tr.p_cushion.values[window], omega_e, 3).first
+    v = harmonic_fit(t[window], tr.v_cushion_waves.values[window], omega_e, 3).first
+    assert abs(p / amplitude - p_lin) < 0.01 * abs(p_lin)
+    exact, _ = volume_transfer(omega_e, u, c.x_aft_m, c.x_fwd_m, rho=on.environment.rho_water_kg_m3, g=G)
+    expected = c.beam_m * complex(exact) * p
+    print(f"\n50 kn, omega_e {omega_e}: p_cushion {abs(p) / amplitude:.0f} Pa/m (linear {abs(p_lin):.0f}); water "
+          f"volume {abs(v):.4g} m^3 against the exact 2-D response {abs(expected):.4g} "
+          f"({100 * abs(v - expected) / abs(expected):.2f} %)")
+    assert abs(v - expected) < 0.02 * abs(expected)
+
+
+def test_the_interaction_moves_the_cushion_mode(ships):
+    off, on = ships
+    mode = {}
+    for label, vessel in (("off", off), ("on", on)):
+        # the lightly damped heave-cushion mode between 5 and 10 rad/s
+        found = [lam for lam, _ in natural_modes(vessel) if 5 < abs(lam.imag) < 10 and -lam.real / abs(lam) < 0.3]
+        assert len(found) == 1, (label, found)
+        mode[label] = found[0]
+    w_off, w_on = abs(mode["off"].imag), abs(mode["on"].imag)
+    z_off, z_on = (-mode[k].real / abs(mode[k]) for k in ("off", "on"))
+    print(f"\nses35 at 50 kn, cushion mode: {w_off:.3f} rad/s (zeta {z_off:.3f}) without the water's response, "
+          f"{w_on:.3f} (zeta {z_on:.3f}) with it")
+    assert abs(w_on / w_off - 1) > 0.02 and abs(z_on - z_off) > 0.02
+
+
+def test_low_speed_is_refused_in_one_line(tmp_path):
+    r = ses_sim_cli("run", "ses35", "--speed-kn", "2", "--sea", "calm", "--duration", "1", "--water-response",
+                    "strip2d", "--out", "x.mcap", cwd=tmp_path)
+    assert r.returncode == 2 and "cushion.water_response" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
