@@ -288,16 +288,22 @@ ACSS_RUN_OPTIONS = ("sea", "height", "period", "duration", "dt", "log_rate", "ra
                     "initial_pitch", "quiet")
 
 
-def _refuse_acss_log(path: Path, what: str) -> None:
-    """One line for a log of an air-cushion supported structure where only a ship's is taken so far."""
-    from .errors import ConfigError
+def _log_kind(path: Path) -> str:
+    """The kind of craft a run log records ("ses" for a ship; also when it cannot be read: the
+    command's own reading says what is wrong)."""
     from .mcap_log import LogFileError, read_metadata
 
     try:
-        kind = read_metadata(path).get("vessel", {}).get("kind", "ses")
+        return read_metadata(path).get("vessel", {}).get("kind", "ses")
     except LogFileError:
-        return                                      # the command's own reading says what is wrong
-    if kind == "acss":
+        return "ses"
+
+
+def _refuse_acss_log(path: Path, what: str) -> None:
+    """One line for a log of an air-cushion supported structure where only a ship's is taken so far."""
+    from .errors import ConfigError
+
+    if _log_kind(path) == "acss":
         raise ConfigError(f"{path}: the log of an air-cushion supported structure: {what} takes a ship's log "
                           "only so far (read it with ses_sim.mcap_log.read_log)")
 
@@ -567,11 +573,14 @@ def _cmd_sweep(args) -> int:
 
 def _cmd_replay(args) -> int:
     from .errors import ConfigError
-    from .replay import default_mode, replay
+    from .replay import default_mode
 
     if not args.log.is_file():
         raise ConfigError(f"{args.log}: no such log file")
-    _refuse_acss_log(args.log, "replay")
+    if _log_kind(args.log) == "acss":
+        from .acss_replay import acss_replay as replay     # the barge's scene, the same modes
+    else:
+        from .replay import replay
     if args.save is not None:
         check_output("--save", args.save, "Rerun recording (.rrd)", inputs=(args.log,))
         mode = "save"

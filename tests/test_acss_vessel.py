@@ -4,6 +4,7 @@
   are what the project's own build makes of them (a fresh Capytaine solve);
 - ``ses-sim run acss-barge`` in a regular wave writes an MCAP log whose record is the
   vessel file and the sea, and whose heave and pitch are the frequency-domain model's;
+  ``ses-sim replay`` makes its Rerun recording; a run does not import Capytaine;
 - bad input and the commands that take a ship only are refused in one line.
 """
 
@@ -68,9 +69,10 @@ def test_run_writes_a_log_of_the_case_with_the_frequency_domain_motions(tmp_path
     for channel, dof in (("heave", "Heave"), ("pitch", "Pitch")):
         first = harmonic_fit(t[window], log[channel].values[window], omega, 3).first / (height / 2)
         assert abs(first - complex(fd.sel(dof=dof))) < 0.02 * abs(complex(fd.sel(dof=dof))), channel
-    # the log's other commands refuse it in one line
-    for command in (("replay", "barge.mcap", "--save", "x.rrd"), ("stats", "barge.mcap"),
-                    ("run", "--from", "barge.mcap", "--out", "again.mcap")):
+    # the replay takes it (its scene: tests/test_acss_replay.py); the log's other commands refuse it in one line
+    code, out, err = ses_sim_cli("replay", "barge.mcap", "--save", "barge.rrd", cwd=tmp_path)
+    assert code == 0 and (tmp_path / "barge.rrd").read_bytes()[:4] == b"RRF2", err
+    for command in (("stats", "barge.mcap"), ("run", "--from", "barge.mcap", "--out", "again.mcap")):
         code, _, err = ses_sim_cli(*command, cwd=tmp_path)
         assert code == 2 and "air-cushion supported structure" in err and "Traceback" not in err, command
 
@@ -121,3 +123,14 @@ def test_modes_switched_off_in_the_file_run_the_rigid_surface(tmp_path):
     data, _ = read_acss_data(vessel)
     assert list(data.radiating_dof.values) == ["Heave", "Roll", "Pitch"]
     assert dataclasses.asdict(cm.barge_of(data)) == dataclasses.asdict(vessel.structure())
+
+
+def test_a_run_of_a_shipped_barge_does_not_import_capytaine(tmp_path):
+    import subprocess
+    import sys
+
+    probe = ("import sys; from ses_sim.acss import run_acss; from ses_sim.acss_config import load_acss; "
+             "from ses_sim.waves import calm; run = run_acss(load_acss('acss-barge'), calm(), 0.5, 0.01); "
+             "print(run.status, 'capytaine' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert r.returncode == 0 and r.stdout.split() == ["completed", "False"], r.stderr
