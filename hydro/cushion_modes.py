@@ -61,11 +61,12 @@ Results
 :func:`solve_cushion_modes` returns the coefficients and the matrices as one
 ``xarray.Dataset`` (dims ``omega``, ``influenced_dof``, ``radiating_dof``,
 ``wave_direction``, ``cushion``, ``mode``, ``lid_panel``), cached like the hull BEM
-(:mod:`ses_sim.hydro.cache`); :func:`natural_frequencies` the coupled natural
-frequencies (the undamped eigenproblem made consistent with ``A(omega)``);
-:func:`response` the motion, mode and cushion-pressure RAOs in head and beam waves,
-free or captive; :func:`select_modes` fewer modes and :func:`without_modes` none (a rigid
-inner surface: the "reduction"), both exact subsets of one solve.
+(:mod:`ses_sim.hydro.cache`). The barge itself, the exact reductions of a solve
+(:func:`select_modes` fewer modes, :func:`without_modes` none: a rigid inner surface) and
+the frequency-domain analysis (:func:`natural_frequencies`, the coupled undamped
+eigenproblem made consistent with ``A(omega)``; :func:`response`, the motion, mode and
+cushion-pressure RAOs in head and beam waves, free or captive) need no solver and live in
+:mod:`ses_sim.hydro.acss_barge`; they are re-exported here.
 
 Accuracy (``benchmarks/results/bench_cushion_modes.md``): on lids from 0.19 m to 0.04 m
 panels the one-cushion heave, roll and pitch frequencies converge to about 5.06, 3.03 and
@@ -75,13 +76,13 @@ Table I's roll frequency is that of roll about the centre of gravity with sway h
 with sway free, roll couples with it and rises to about 3.45 rad/s. The rigid inner
 surface puts heave near 93 rad/s.
 
-Out of scope here
------------------
-The time-domain subsystem (kernels, state space, the plenum coupling in the time loop),
-the built-in ``acss-barge`` vessel TOML, and the SES pressure-patch model (Söding,
-Doctors) for full-scale craft, where a Capytaine lid at cushion frequencies is not
-feasible. The acoustic ("cobblestone") modes of the air are not represented: the
-cushion pressure is uniform.
+Elsewhere
+---------
+The time loop (:mod:`ses_sim.acss`, :mod:`ses_sim.subsystems.generalized_body`,
+:mod:`ses_sim.subsystems.closed_cushion`), the built-in ``acss-barge`` vessel files, and
+the full-scale SES's cushion-generated waves (:mod:`ses_sim.hydro.cushion_waves`), where
+a Capytaine lid at cushion frequencies is not feasible. The acoustic ("cobblestone")
+modes of the air are not represented: the cushion pressure is uniform.
 """
 
 from __future__ import annotations
@@ -94,22 +95,19 @@ from dataclasses import asdict, dataclass
 from typing import Literal, Sequence
 
 import numpy as np
-import scipy.linalg
-import scipy.optimize
 import xarray as xr
 import capytaine as cpt
 from capytaine.bem.airy_waves import froude_krylov_force
 from capytaine.bodies.dofs import DofOnSubmesh
 from capytaine.meshes.abstract_meshes import AbstractMesh
 from capytaine.tools.block_circulant_matrices import NestedBlockCirculantMatrix
-from scipy.interpolate import CubicSpline
 from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
 # the barge itself lives apart from the solver (a run imports it without Capytaine); re-exported
 from .acss_barge import (ALL_RIGID_DOFS, BEAM_SEAS, HEAD_SEAS, RIGID_DOFS, AcssBarge,  # noqa: F401
                          barge_mass, barge_of, barge_particulars, rect_moments, rigid_mass, rigid_stiffness,
-                         select_modes, without_modes)
+                         frequency_domain, natural_frequencies, response, select_modes, without_modes)
 from .cache import CacheSpec, bem_cache_key, cache_dir, load_cached, store_cached
 from .mesh import resolution_report, resolved_omega_max
 
@@ -118,7 +116,6 @@ LOG = logging.getLogger(__name__)
 #: Part of every cache key of this module (bump when the problems solved change).
 CACHE_FORMAT = "ses-sim-cushion-modes-1"
 Basis = Literal["fourier", "panels"]
-_TOL = 1e-9
 
 
 # --------------------------------------------------------------------------- the mesh
@@ -675,192 +672,3 @@ def _assemble(barge, bm, modes, raw, rigid_dofs, dofs, z_r, wave_directions, ext
     ds["wave_direction"].attrs.update(units="rad", long_name="Capytaine wave direction: pi head "
                                       "seas (towards -x), pi/2 beam seas (towards +y)")
     return ds
-
-
-# --------------------------------------------------------------------------- analysis
-def _spline(ds: xr.Dataset, name: str):
-    return CubicSpline(ds.omega.values, ds[name].values, axis=0)
-
-
-def _stiffness(ds: xr.Dataset) -> np.ndarray:
-    return ds.hydrostatic_stiffness.values + ds.air_stiffness.values
-
-
-def _added_mass_at(ds: xr.Dataset, spline, w: float) -> np.ndarray:
-    """A(w): the spline inside the BEM range, A_inf above it, A(w_min) below it."""
-    lo, hi = float(ds.omega[0]), float(ds.omega[-1])
-    if w > hi:
-        return ds.added_mass_inf.values
-    return spline(max(w, lo))
-
-
-def _eig(ds: xr.Dataset, a: np.ndarray, j: int) -> tuple[float, float]:
-    """The undamped eigenfrequency [rad/s] that dominates DOF j's static flexibility, and its share.
-
-    With ``phi^T (M+A) phi = 1``, the static flexibility of DOF j is
-    ``sum_i phi_ij^2 / lambda_i``: the mode with the largest term is the one a force on
-    DOF j excites most. (The largest effective modal mass would pick the air-spring mode,
-    where the barge heaves against its own inner water at about 100 rad/s.)
-    """
-    m = ds.mass.values + a
-    m = (m + m.T) / 2
-    c = _stiffness(ds)
-    c = (c + c.T) / 2
-    lam, vec = scipy.linalg.eig(c, m)
-    lam = lam.real
-    share = np.zeros(len(lam))
-    for i in range(len(lam)):
-        if not np.isfinite(lam[i]) or lam[i] <= 1e-9 * np.abs(lam[np.isfinite(lam)]).max():
-            continue
-        phi = vec[:, i].real
-        modal = float(phi @ m @ phi)
-        if modal > 0:
-            share[i] = phi[j] ** 2 / (modal * lam[i])
-    i = int(np.argmax(share))
-    return float(np.sqrt(lam[i])), float(share[i] / share.sum())
-
-
-def natural_frequencies(ds: xr.Dataset, dofs: Sequence[str] = ("Heave", "Roll", "Pitch"), *,
-                        tol_rad_s: float = 1e-5) -> xr.Dataset:
-    """Coupled undamped natural frequencies, consistent with the frequency-dependent A(omega).
-
-    For each rigid DOF j and trial frequency w: solve ``C phi = Omega^2 (M + A(w)) phi``
-    (all DOFs, lid modes included) and take the eigenmode that carries the largest share
-    of DOF j's static flexibility, ``phi_j^2 / (Omega^2 phi^T (M+A) phi)`` (the resonance
-    a force on DOF j excites most). The natural frequency is the root of
-    ``Omega_j(w) = w``: the first sign change of ``Omega_j(w) - w`` over the BEM
-    frequencies, refined by Brent's method. ``A(w)`` is a cubic spline through the BEM
-    values, ``A_inf`` above the last BEM frequency and ``A(w_1)`` below the first.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        From :func:`solve_cushion_modes` (or :func:`without_modes`).
-    dofs : sequence of str
-        Rigid DOFs whose natural frequencies are wanted.
-    tol_rad_s : float
-        Tolerance on the root [rad/s].
-
-    Returns
-    -------
-    xarray.Dataset
-        Over ``rigid_dof``: ``omega_n`` [rad/s], ``period`` [s], ``participation`` (the
-        mode's share of DOF j's static flexibility), ``in_bem_range`` (False: the
-        frequency lies outside the BEM data, with ``A_inf`` above it or ``A(w_1)`` below;
-        NaN, with a warning, if that answer falls back inside the data).
-    """
-    spline = _spline(ds, "added_mass")
-    names = [str(d) for d in ds.radiating_dof.values]
-    grid = ds.omega.values
-    lo, hi = float(grid[0]), float(grid[-1])
-    omega_n, shares, inside = [], [], []
-    for dof in dofs:
-        j = names.index(dof)
-
-        def excess(w: float) -> float:
-            return _eig(ds, _added_mass_at(ds, spline, w), j)[0] - w
-
-        g = np.array([excess(w) for w in grid])
-        cross = np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))
-        down = [k for k in cross if g[k] > 0]             # Omega_j(w) - w falls through 0
-        if cross.size:
-            k = int(down[0] if down else cross[0])
-            w = scipy.optimize.brentq(excess, grid[k], grid[k + 1], xtol=tol_rad_s)
-        elif g[-1] > 0:      # above the BEM range: with A_inf
-            w = _eig(ds, ds.added_mass_inf.values, j)[0]
-        else:                # below it: with A(w_1)
-            w = _eig(ds, _added_mass_at(ds, spline, lo), j)[0]
-        if cross.size == 0 and lo <= w <= hi:
-            LOG.warning("natural frequency of %s: no root inside %.3f-%.3f rad/s, and the one with "
-                        "A %s gives %.4f rad/s inside it; extend the frequencies", dof, lo, hi,
-                        "at infinity" if g[-1] > 0 else f"at {lo:.3f} rad/s", w)
-            w = np.nan
-        omega_n.append(w)
-        shares.append(_eig(ds, _added_mass_at(ds, spline, w), j)[1] if np.isfinite(w) else np.nan)
-        inside.append(bool(lo <= w <= hi) and cross.size > 0)
-    res = xr.Dataset({"omega_n": ("rigid_dof", np.array(omega_n), {"units": "rad/s"}),
-                      "participation": ("rigid_dof", np.array(shares)),
-                      "in_bem_range": ("rigid_dof", np.array(inside))},
-                     coords={"rigid_dof": list(dofs)}, attrs={"n_dofs": len(names)})
-    res["period"] = ("rigid_dof", 2 * np.pi / res.omega_n.values, {"units": "s"})
-    return res
-
-
-def response(ds: xr.Dataset, omega_rad_s: np.ndarray | None = None,
-             held: Sequence[str] = ()) -> xr.Dataset:
-    """Motion, lid-mode and cushion-pressure RAOs per unit wave amplitude.
-
-    ``[-omega^2 (M + A) + i omega B + C] q = F`` at each frequency and wave direction;
-    coefficients between BEM frequencies from cubic splines.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        From :func:`solve_cushion_modes` (or :func:`without_modes`).
-    omega_rad_s : array, optional
-        Wave frequencies [rad/s] inside the BEM range; default the BEM frequencies.
-    held : sequence of str, optional
-        DOFs held still (their RAO is zero): the rigid DOFs for the captive barge of
-        the paper's §5.3, whose inner water still moves.
-
-    Returns
-    -------
-    xarray.Dataset
-        ``e^{+i omega t}``, the wave crest at the origin at t = 0. ``rao`` (omega,
-        wave_direction, dof) complex [m/m, rad/m, mode amplitude/m]; ``cushion_pressure``
-        (omega, wave_direction, cushion) complex [Pa/m]; ``cushion_pressure_nondim``
-        |p_c| / (rho g) [m/m]; ``air_volume`` (omega, wave_direction, cushion) [m^3/m].
-    """
-    w_bem = ds.omega.values
-    omega = w_bem if omega_rad_s is None else np.asarray(omega_rad_s, dtype=float)
-    if omega.min() < w_bem[0] - _TOL or omega.max() > w_bem[-1] + _TOL:
-        raise ValueError(f"omega from {omega.min():.3f} to {omega.max():.3f} rad/s leaves the BEM "
-                         f"range {w_bem[0]:.3f}-{w_bem[-1]:.3f} rad/s")
-    dofs = [str(d) for d in ds.radiating_dof.values]
-    unknown = set(held) - set(dofs)
-    if unknown:
-        raise ValueError(f"held DOFs {sorted(unknown)} are not in the dataset")
-    free = np.array([d not in held for d in dofs])
-    a, b, f = (_spline(ds, n)(omega) for n in ("added_mass", "radiation_damping", "excitation"))
-    m, c = ds.mass.values, _stiffness(ds)
-    z = -omega[:, None, None] ** 2 * (m + a) + 1j * omega[:, None, None] * b + c
-    z = z[:, free][:, :, free]
-    q = np.zeros(f.shape, dtype=complex)                            # (omega, direction, dof)
-    q[..., free] = np.linalg.solve(z[:, None], f[..., free][..., None])[..., 0]
-    dv = np.einsum("ci,wdi->wdc", ds.air_volume_change.values, q)
-    p = -ds.air_spring.values * dv
-    rho_g = float(ds.attrs["barge_rho"]) * float(ds.attrs["barge_g"])
-    return xr.Dataset(
-        {"rao": (("omega", "wave_direction", "dof"), q,
-                 {"long_name": "response per unit wave amplitude (pitch bow down, roll port up)"}),
-         "cushion_pressure": (("omega", "wave_direction", "cushion"), p, {"units": "Pa/m"}),
-         "cushion_pressure_nondim": (("omega", "wave_direction", "cushion"), np.abs(p) / rho_g,
-                                     {"units": "m/m", "long_name": "|p_c| / (rho g) per wave amplitude"}),
-         "air_volume": (("omega", "wave_direction", "cushion"), dv, {"units": "m^3/m"})},
-        coords={"omega": omega, "wave_direction": ds.wave_direction.values, "dof": dofs,
-                "cushion": ds.cushion.values},
-        attrs={"complex_convention": "exp(+i omega t)", "held": json.dumps(list(held))})
-
-
-def frequency_domain(ds: xr.Dataset, omega_rad_s: np.ndarray | None = None,
-                     dofs: Sequence[str] = ("Heave", "Roll", "Pitch")) -> xr.Dataset:
-    """Natural frequencies and the head- and beam-sea responses in one dataset.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        From :func:`solve_cushion_modes` (or :func:`select_modes`, :func:`without_modes`).
-    omega_rad_s : array, optional
-        Wave frequencies of the responses [rad/s]; default the BEM frequencies.
-    dofs : sequence of str
-        Rigid DOFs whose natural frequencies are wanted.
-
-    Returns
-    -------
-    xarray.Dataset
-        :func:`natural_frequencies` (over ``rigid_dof``) merged with :func:`response`
-        (over ``omega``, ``wave_direction``, ``dof``, ``cushion``).
-    """
-    out = xr.merge([natural_frequencies(ds, dofs), response(ds, omega_rad_s)], combine_attrs="drop")
-    out.attrs.update(complex_convention="exp(+i omega t)", n_dofs=int(ds.attrs["n_dofs"]))
-    return out

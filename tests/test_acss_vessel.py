@@ -134,3 +134,15 @@ def test_a_run_of_a_shipped_barge_does_not_import_capytaine(tmp_path):
              "print(run.status, 'capytaine' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert r.returncode == 0 and r.stdout.split() == ["completed", "False"], r.stderr
+
+
+def test_hydro_inspect_reports_the_coupled_data(tmp_path):
+    vessel = load_acss("acss-barge")
+    data, _ = read_acss_data(vessel)
+    r = _cli("hydro", "inspect", str(vessel.hydro_path()), "--png", "modes.png", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    nf = cm.natural_frequencies(data, ("Heave", "Roll", "Pitch"))
+    rigid = cm.natural_frequencies(cm.without_modes(data), ("Heave",))
+    heave = f"Heave {float(nf.omega_n.sel(rigid_dof='Heave')):.3f} / {float(rigid.omega_n.sel(rigid_dof='Heave')):.3f}"
+    assert heave in r.stdout and "Ogilvie added-mass error" in r.stdout and "cushion_x2y1" in r.stdout, r.stdout
+    assert (tmp_path / "modes.png").read_bytes()[:4] == b"\x89PNG"
