@@ -284,8 +284,8 @@ def _is_acss(name_or_path) -> bool:
 
 
 #: `ses-sim run` options an air-cushion supported structure takes (the others are a ship's)
-ACSS_RUN_OPTIONS = ("sea", "height", "period", "duration", "dt", "log_rate", "ramp", "out", "initial_heave",
-                    "initial_pitch", "quiet")
+ACSS_RUN_OPTIONS = ("sea", "height", "period", "hs", "tp", "gamma", "seed", "accept_spectrum_cut", "duration",
+                    "dt", "log_rate", "ramp", "out", "initial_heave", "initial_pitch", "quiet")
 
 
 def _log_kind(path: Path) -> str:
@@ -309,11 +309,13 @@ def _refuse_acss_log(path: Path, what: str) -> None:
 
 
 def _cmd_run_acss(args) -> int:
-    """`ses-sim run` of an air-cushion supported structure: calm water or a regular head wave at zero speed."""
+    """`ses-sim run` of an air-cushion supported structure: calm water, a regular or an irregular head sea
+    at zero speed."""
     from . import waves
     from .acss import acss_summary, read_acss_data, run_acss, static_deflection
     from .acss_config import load_acss
     from .errors import ConfigError
+    from .run import RunOptions, cut_irregular_sea
 
     defaults = vars(_parser().parse_args(["run"]))
     ship_only = [k for k, v in vars(args).items() if k in defaults and k not in ACSS_RUN_OPTIONS
@@ -321,19 +323,21 @@ def _cmd_run_acss(args) -> int:
     if ship_only:
         option = "--" + ship_only[0].replace("_", "-")
         raise ConfigError(f"{option}: not an option of an air-cushion supported structure (a ship's); it takes "
-                          "--sea calm|regular, --height, --period, --duration, --dt, --log-rate, --ramp, "
-                          "--initial-heave, --initial-pitch, --out")
+                          "--sea, --height, --period, --hs, --tp, --gamma, --seed, --accept-spectrum-cut, "
+                          "--duration, --dt, --log-rate, --ramp, --initial-heave, --initial-pitch, --out")
     args.sea = args.sea or "calm"
-    if args.sea not in ("calm", "regular"):
-        raise ConfigError(f"--sea {args.sea}: an air-cushion supported structure runs in calm water or a regular "
-                          "wave so far: --sea calm or --sea regular")
     check_ranges(args, RUN_OPTION_RANGES)
     vessel = load_acss(args.vessel)
     out = args.out if args.out is not None else Path(f"{vessel.name}.mcap")
     check_output("--out", out, "run log (MCAP)", inputs=(vessel.source_path, vessel.hydro_path()))
-    sea = waves.calm() if args.sea == "calm" else waves.regular(args.height, args.period,
-                                                               g=vessel.environment.g_m_s2)
     data, sha256 = read_acss_data(vessel)
+    g = vessel.environment.g_m_s2
+    if args.sea in ("calm", "regular"):
+        sea = waves.calm() if args.sea == "calm" else waves.regular(args.height, args.period, g=g)
+    else:
+        sea = cut_irregular_sea(args.sea, args.hs, args.tp, args.gamma, args.seed,
+                                RunOptions(duration_s=args.duration, dt_s=args.dt), 0.0, g,
+                                float(data.omega.max()), args.accept_spectrum_cut)
     initial: dict[str, float] = {}
     for dof, value in (("Heave", args.initial_heave), ("Pitch", math.radians(args.initial_pitch))):
         if value != 0.0:  # released from the static deflection under a load on the DOF

@@ -476,12 +476,24 @@ def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, 
     ``MIN_ENERGY_SHARE`` of the spectrum's energy is refused (:class:`ConfigError`)
     unless ``accept_cut``: the run would not be the sea asked for.
     """
-    g = vessel.environment.g_m_s2
-    caps = [default_frequency_range(spectrum, tp_s, gamma)[1], default_omega_max(options.dt_s, vessel.speed_m_s, g)]
+    data_max = None
     if hydro is not None:
-        caps.append(float(hydro.data.omega.max()))
+        data_max = float(hydro.data.omega.max())
     elif vessel.hydro.enabled and vessel.hydro_path() is not None and vessel.hydro_path().is_file():
-        caps.append(float(read_hull_data(vessel, copy=False)[0].omega.max()))
+        data_max = float(read_hull_data(vessel, copy=False)[0].omega.max())
+    return cut_irregular_sea(spectrum, hs_m, tp_s, gamma, seed, options, vessel.speed_m_s,
+                             vessel.environment.g_m_s2, data_max, accept_cut)
+
+
+def cut_irregular_sea(spectrum: str, hs_m: float, tp_s: float, gamma: float, seed: int, options: RunOptions,
+                      speed_m_s: float, g: float, omega_max_data: float | None,
+                      accept_cut: bool = False) -> WaveComponents:
+    """The irregular sea of :func:`irregular_head_sea`, its spectrum cut at what the time step and the
+    hydro data (up to ``omega_max_data`` [rad/s]) carry; a cut keeping less than ``MIN_ENERGY_SHARE``
+    of the energy is refused unless ``accept_cut``."""
+    caps = [default_frequency_range(spectrum, tp_s, gamma)[1], default_omega_max(options.dt_s, speed_m_s, g)]
+    if omega_max_data is not None:
+        caps.append(omega_max_data)
     share = energy_share_below(spectrum, hs_m, tp_s, gamma, min(caps))
     if share < MIN_ENERGY_SHARE and not accept_cut:
         raise ConfigError(
@@ -489,7 +501,7 @@ def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, 
             f"{share:.0%} of its energy (Hs {hs_m * share ** 0.5:.3g} m of {hs_m:g} m): reduce --dt, use a longer --tp, "
             "or accept the cut with --accept-spectrum-cut")
     return irregular(spectrum, hs_m, tp_s, gamma=gamma, seed=seed, duration_s=options.duration_s,
-                     omega_max=min(caps), g=g, speed_m_s=vessel.speed_m_s)
+                     omega_max=min(caps), g=g, speed_m_s=speed_m_s)
 
 
 def head_sea(vessel: Vessel, kind: str, options: RunOptions = RunOptions(), height_m: float = 0.5,

@@ -86,7 +86,7 @@ def _copy(tmp_path, edit):
 
 
 @pytest.mark.parametrize("args, expected", [
-    (("--sea", "jonswap"), "--sea jonswap"),
+    (("--sea", "jonswap", "--hs", "0.01", "--tp", "0.6"), "keeps 1% of its energy"),
     (("--speed-kn", "3"), "--speed-kn: not an option"),
     (("--sea", "regular", "--period", "30"), "leave the BEM data"),
     (("--sea", "regular", "--height", "0.5", "--period", "1.0"), "breaking limit"),
@@ -146,3 +146,16 @@ def test_hydro_inspect_reports_the_coupled_data(tmp_path):
     heave = f"Heave {float(nf.omega_n.sel(rigid_dof='Heave')):.3f} / {float(rigid.omega_n.sel(rigid_dof='Heave')):.3f}"
     assert heave in r.stdout and "Ogilvie added-mass error" in r.stdout and "cushion_x2y1" in r.stdout, r.stdout
     assert (tmp_path / "modes.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_an_irregular_sea_is_the_spectrum_asked_for(tmp_path):
+    code, out, err = ses_sim_cli("run", "acss-barge", "--sea", "jonswap", "--hs", "0.01", "--tp", "1.8",
+                                 "--duration", "200", "--out", "j.mcap", cwd=tmp_path)
+    assert code == 0, err
+    meta = read_metadata(tmp_path / "j.mcap")
+    sea = sea_from_record(meta["sea"])
+    data, _ = read_acss_data(load_acss("acss-barge"))
+    assert sea.kind == "jonswap" and sea.omega.max() <= float(data.omega.max())
+    # the logged wave at the origin is the sea's: 4 sigma within 5 % of Hs (200 s, after the ramp)
+    wave = read_log(tmp_path / "j.mcap").wave_origin.sel(time=slice(10.0, None)).values
+    assert 4 * wave.std() == pytest.approx(0.01, rel=0.05)
