@@ -28,6 +28,8 @@ import scipy.optimize
 import xarray as xr
 
 from .acss_config import AcssVessel
+from .analysis.complex_values import split_complex
+from .analysis.linear import frequency_response, linearise, memory_impedance
 from .assembly import Layout, compile_layout
 from .errors import ConfigError, HydroDataError
 from .hull import excitation_at
@@ -39,7 +41,7 @@ from .mcap_log import LogWriter
 from .run import BREAKING_STEEPNESS, package_versions
 from .subsystems.closed_cushion import WALL_C_D, ClosedCushion
 from .subsystems.generalized_body import GeneralizedBody, dof_states
-from .waves import WaveComponents, calm, sea_record
+from .waves import WaveComponents, calm, column_coefficients, sea_record, wavenumber
 from .waves.table import wave_table
 
 LOG = logging.getLogger(__name__)
@@ -73,6 +75,11 @@ class AcssModel:
     @property
     def dofs(self) -> tuple[str, ...]:
         return self.layout.subsystem("body").dofs
+
+    @property
+    def code(self):
+        """The compiled generated module of the layout (``evaluate``, ``integrate_steps``)."""
+        return compile_layout(self.layout)
 
     def rest_state(self) -> np.ndarray:
         """Every DOF at rest, each cushion holding its rest air mass."""
@@ -161,8 +168,7 @@ def simulate_acss(model: AcssModel, duration_s: float, *, sea: WaveComponents | 
     waves = wave_table(sea, 0.0, dt, n_steps, layout.wave_terms, excitation, ramp_s).columns
     velocity = np.zeros((n_steps + 1, layout.n_dof))
     log = np.empty((n_steps // log_every + 1, layout.n_out))
-    code = compile_layout(layout)
-    status, steps, logged = code.integrate_steps(y, 0, n_steps, dt, waves, model.kernel_half, velocity,
+    status, steps, logged = model.code.integrate_steps(y, 0, n_steps, dt, waves, model.kernel_half, velocity,
                                                  np.zeros((1, 1)), model.params, log_every, log, True)
     time = np.arange(logged) * (log_every * dt)
     traces = xr.Dataset({ch.name: ("time", log[:logged, k], {"units": ch.units, "long_name": ch.description})
@@ -188,6 +194,31 @@ def static_deflection(data: xr.Dataset, dof: str, value: float) -> dict[str, flo
     q = np.linalg.solve(stiffness, np.eye(len(dofs))[dofs.index(dof)])
     q *= value / q[dofs.index(dof)]
     return {dof_states(d)[0]: float(v) for d, v in zip(dofs, q)}
+
+
+def acss_linear_rao(model: AcssModel, omega_rad_s: np.ndarray) -> xr.Dataset:
+    """The linear frequency-domain model of the barge, in head seas, per unit wave amplitude.
+
+    As a ship's (:func:`ses_sim.analysis.linear.linear_rao`): the time loop's own right-hand
+    side linearised about rest, the radiation memory replaced by the coupled BEM data at
+    each frequency (zero speed: the wave frequency). Returns one variable per channel
+    over ``omega`` and ``complex`` (``re``, ``im``), phase relative to the crest at x = 0.
+    """
+    omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
+    layout, g = model.layout, float(model.data.attrs["barge_g"])
+    unit = WaveComponents(omega, np.ones_like(omega), np.zeros_like(omega), wavenumber(omega, g), kind="custom")
+    columns = column_coefficients(unit, layout.wave_terms, head_sea_excitation(model.data, unit))
+    columns = columns[: len(layout.wave_terms)]
+    lin = linearise(model, model.rest_state(), np.abs(columns).max(axis=1))
+    impedance = memory_impedance(model.data, omega, dofs=model.dofs)
+    positions = tuple(layout.state(dof_states(d)[0]) for d in model.dofs)
+    _, outputs = frequency_response(lin, omega, columns, impedance, positions)
+    ds = xr.Dataset({ch.name: ("omega", outputs[:, i], {"units": f"{ch.units}/m", "long_name": ch.description})
+                     for i, ch in enumerate(layout.channels)},
+                    coords={"omega": ("omega", omega, {"units": "rad/s", "long_name": "wave frequency"})},
+                    attrs={"model": "linear", "description": "the barge's time-loop equations linearised about "
+                           "rest, radiation from the coupled BEM data at each frequency"})
+    return split_complex(ds)
 
 
 def decay_fit(t: np.ndarray, x: np.ndarray, floor: float = 0.1) -> tuple[float, float]:

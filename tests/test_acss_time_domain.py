@@ -16,7 +16,9 @@ Checked here:
   (``response``): heave, pitch and cushion pressure, and the pressure's zero where
   the wavelength is about the cushion length;
 - leakage: air leaves only where the water inside falls below a wall's edge, by the
-  orifice law, and the air mass falls by the leak integrated over the run.
+  orifice law, and the air mass falls by the leak integrated over the run;
+- the linear model of issue 10 on the barge: the time loop's right-hand side linearised,
+  with the coupled BEM data as its memory, is the frequency-domain model to 1e-6.
 
 The CI mesh has 0.125 m lid panels; the modes are a piston and cosines up to the 2nd
 order along x and the 1st across (9 DOFs for one cushion, 15 for two). Their kernels
@@ -28,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ses_sim.acss import acss_model, decay_fit, simulate_acss, static_deflection
+from ses_sim.acss import acss_linear_rao, acss_model, decay_fit, simulate_acss, static_deflection
 from ses_sim.analysis.harmonics import harmonic_fit, whole_periods
 from ses_sim.hydro import cushion_modes as cm
 from ses_sim.waves import regular
@@ -193,3 +195,18 @@ def test_air_leaks_only_where_the_water_inside_falls_below_a_wall(one, one_model
     orifice = 0.61 * tr.leak_area_cushion.values * np.sqrt(2 * rho * np.maximum(tr.p_cushion.values, 0))
     open_ = tr.leak_area_cushion.values > 0
     np.testing.assert_allclose(mdot[open_], orifice[open_], rtol=1e-5)
+
+
+@pytest.mark.parametrize("n_cushions", [1, 2])
+def test_the_linearised_time_loop_is_the_frequency_domain_model(n_cushions, one):
+    """The barge's generated right-hand side linearised about rest, with the coupled BEM data as its
+    memory (analysis.linear), against the frequency-domain model assembled from the matrices."""
+    data = one if n_cushions == 1 else _data(2)
+    omegas = data.omega.values[::4]                          # BEM frequencies: no interpolation between them
+    lin = acss_linear_rao(acss_model(data, DT), omegas)
+    fd = cm.response(data, omegas).sel(wave_direction=cm.HEAD_SEAS)
+    for channel, ref in [("heave", fd.rao.sel(dof="Heave")), ("pitch", fd.rao.sel(dof="Pitch")),
+                         *((f"mode_{m}", fd.rao.sel(dof=str(m))) for m in data.mode.values),
+                         *((f"p_{c}", fd.cushion_pressure.sel(cushion=str(c))) for c in data.cushion.values)]:
+        value = lin[channel].sel(complex="re").values + 1j * lin[channel].sel(complex="im").values
+        np.testing.assert_allclose(value, ref.values, rtol=0, atol=1e-6 * np.abs(ref.values).max(), err_msg=channel)

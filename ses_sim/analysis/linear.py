@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 import xarray as xr
@@ -64,6 +65,9 @@ class Linearisation:
 def linearise(model: CraftModel, rest_state: np.ndarray, wave_scale: np.ndarray) -> Linearisation:
     """Central-difference Jacobians of ``model.code.evaluate`` at ``rest_state``, calm water.
 
+    ``model`` is a ship's :class:`CraftModel` or anything with its ``layout``, ``params``
+    and ``code`` (a barge's :class:`ses_sim.acss.AcssModel`).
+
     ``wave_scale`` is the size of each wave-table column for a 1 m wave (its step is
     ``RELATIVE_STEP`` of that); the memory input enters linearly (any step is exact).
     """
@@ -100,14 +104,16 @@ def linearise(model: CraftModel, rest_state: np.ndarray, wave_scale: np.ndarray)
     return Linearisation(a, b_w, b_m, c, d_w, d_m, y0.copy(), o0)
 
 
-def memory_impedance(data_at_speed: xr.Dataset, omega_e: np.ndarray, above_data: str = "refuse") -> np.ndarray:
-    """``Z_m(ω_e) = −ω_e²(A − A∞) + iω_e(B − B∞) − C∞``, shape (n, 2, 2), from the BEM data.
+def memory_impedance(data_at_speed: xr.Dataset, omega_e: np.ndarray, above_data: str = "refuse",
+                     dofs: Sequence[str] = DOFS) -> np.ndarray:
+    """``Z_m(ω_e) = −ω_e²(A − A∞) + iω_e(B − B∞) − C∞``, shape (n, n_dof, n_dof), from the BEM data.
 
     ``data_at_speed`` is :func:`ses_sim.hull.speed_corrected` (its ``omega`` the encounter
     frequency); A and B are interpolated between the BEM frequencies (PCHIP). Above the
     last BEM frequency ω_c, ``above_data="tail"`` continues them with the tails the
     kernels assume, ``B(ω) = B(ω_c)(ω_c/ω)³`` and ``A − A∞ ∝ (ω_c/ω)²``; ``"refuse"``
-    raises :class:`ConfigError` there.
+    raises :class:`ConfigError` there. ``dofs`` are the DOFs of the memory input, in its
+    order (a barge's rigid DOFs and cushion modes: :func:`ses_sim.acss.acss_linear_rao`).
     """
     w = data_at_speed.omega.values
     lo, top = float(w.min()), float(w.max())
@@ -116,13 +122,13 @@ def memory_impedance(data_at_speed: xr.Dataset, omega_e: np.ndarray, above_data:
                           f"hydro data's {lo:.3g}..{top:.3g} rad/s: narrow the frequency range")
 
     def pairs(name):
-        da = data_at_speed[name].sel(influenced_dof=list(DOFS), radiating_dof=list(DOFS))
+        da = data_at_speed[name].sel(influenced_dof=list(dofs), radiating_dof=list(dofs))
         return np.asarray(da.values.real, dtype=float)
 
     inside = np.minimum(omega_e, top)
     added = PchipInterpolator(w, pairs("added_mass"), axis=0)(inside)
     damping = PchipInterpolator(w, pairs("radiation_damping"), axis=0)(inside)
-    zeros = np.zeros((len(DOFS), len(DOFS)))
+    zeros = np.zeros((len(dofs), len(dofs)))
     a_inf = pairs("added_mass_inf")
     b_inf = pairs("damping_inf") if "damping_inf" in data_at_speed else zeros
     c_inf = pairs("stiffness_inf") if "stiffness_inf" in data_at_speed else zeros
@@ -134,12 +140,12 @@ def memory_impedance(data_at_speed: xr.Dataset, omega_e: np.ndarray, above_data:
 
 
 def frequency_response(lin: Linearisation, omega_e: np.ndarray, wave_columns: np.ndarray,
-                       impedance: np.ndarray, dof_states: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+                       impedance: np.ndarray, dof_states: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     """Complex state and output amplitudes per unit wave, shapes (n, n_y) and (n, n_out).
 
     ``wave_columns`` (n_w, n) are the wave-table columns' complex amplitudes of each
-    frequency's unit wave; ``impedance`` (n, 2, 2) the memory's ``Z_m``;
-    ``dof_states`` the state indices of heave and pitch.
+    frequency's unit wave; ``impedance`` (n, n_dof, n_dof) the memory's ``Z_m``;
+    ``dof_states`` the state indices of the DOFs' positions (a ship's heave and pitch).
     """
     n_y = lin.a.shape[0]
     select = np.zeros((len(dof_states), n_y))
