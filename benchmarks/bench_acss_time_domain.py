@@ -11,7 +11,9 @@ and those times three across) of the one-cushion barge of Pinkster et al. (1998)
    a dense LTI RK4 step ``ẏ = A y + B u`` of the same state count, all timed alternately
    in this process (``bench_run.py``'s LTI steppers);
 2. the real-time factor of a 60 s run in a regular head wave, the setup (kernels,
-   layout) apart from the integration.
+   layout) apart from the integration;
+3. the heave, pitch and roll natural frequencies from free decays (convergence in the
+   number of modes, in the time domain).
 
 Writes ``benchmarks/results/bench_acss_time_domain.{json,md}``.
 """
@@ -25,7 +27,7 @@ import numpy as np
 
 import bench_run
 from common import best_times_interleaved, machine_info, machine_lines, versions, write_results
-from ses_sim.acss import acss_model, simulate_acss
+from ses_sim.acss import acss_model, decay_fit, simulate_acss, static_deflection
 from ses_sim.assembly import compile_layout
 from ses_sim.hydro import cushion_modes as cm
 from ses_sim.waves import regular
@@ -73,6 +75,18 @@ def step_costs(n_modes: int, n_steps: int, repeats: int) -> dict:
             "ogilvie_added_mass": model.ogilvie.attrs["max_added_mass_error"]}
 
 
+def decays(n_modes: int) -> dict:
+    """Heave, pitch and roll natural frequencies from free decays with this many lid modes (time domain)."""
+    n_x, n_y = MODES[n_modes]
+    data = cm.solve_cushion_modes(cm.AcssBarge.pinkster_1998(1), OMEGA, PANEL, cache=True, n_x=n_x, n_y=n_y)
+    model = acss_model(data, DT)
+    out = {"n_modes": n_modes}
+    for dof, state, value in (("Heave", "heave", 0.005), ("Pitch", "pitch", 0.005), ("Roll", "roll", 0.01)):
+        run = simulate_acss(model, 20.0, initial=static_deflection(data, dof, value))
+        out[dof] = decay_fit(run.traces.time.values, run.traces[state].values)[0]
+    return out
+
+
 def real_time(n_modes: int) -> dict:
     n_x, n_y = MODES[n_modes]
     data = cm.solve_cushion_modes(cm.AcssBarge.pinkster_1998(1), OMEGA, PANEL, cache=True, n_x=n_x, n_y=n_y)
@@ -105,7 +119,14 @@ def report(res: dict) -> str:
               "right-hand side stays within a small factor of a dense LTI step of the same size. A state-space "
               "fit of the coupled memory (as the ship's radiation has) would remove most of it, but the pair "
               "fits of the lid modes did not reach the fit tolerance on this mesh (docs/model.md, Cushion modes).",
-              "", "| lid modes | setup [s] | 60 s regular wave [s] | real-time factor |", "|---|---|---|---|"]
+              "", "Free-decay natural frequencies [rad/s] against the number of lid modes (Table I: heave 5.00, "
+              "pitch 4.33, roll 2.96), and against the 15-mode set:", "",
+              "| lid modes | heave | pitch | roll |", "|---|---|---|---|"]
+    last = res["decays"][-1]
+    for c in res["decays"]:
+        lines.append(f"| {c['n_modes']} | " + " | ".join(
+            f"{c[d]:.3f} ({100 * (c[d] / last[d] - 1):+.1f} %)" for d in ("Heave", "Pitch", "Roll")) + " |")
+    lines += ["", "| lid modes | setup [s] | 60 s regular wave [s] | real-time factor |", "|---|---|---|---|"]
     for c in res["real_time"]:
         lines.append(f"| {c['n_modes']} | {c['setup_s']:.2f} | {c['run_s']:.2f} | ×{c['real_time_factor']:.0f} |")
     return "\n".join(lines) + "\n"
@@ -120,6 +141,7 @@ def main() -> None:
     res = {"machine": machine_info(), "versions": versions(), "quick": args.quick, "n_steps": n_steps}
     res["steps"] = [step_costs(n, n_steps, repeats) for n in MODES]
     res["real_time"] = [real_time(n) for n in MODES]
+    res["decays"] = [decays(n) for n in MODES]
     res["sources"] = {"changed_during_run": machine_info() != res["machine"]}
     res["total_wall_s"] = time.perf_counter() - t_start
     text = report(res)

@@ -25,9 +25,10 @@ from typing import Mapping
 
 import numpy as np
 import scipy.optimize
+import tomli_w
 import xarray as xr
 
-from .acss_config import AcssVessel
+from .acss_config import AcssVessel, acss_from_toml
 from .analysis.complex_values import split_complex
 from .analysis.linear import frequency_response, linearise, memory_impedance
 from .assembly import Layout, compile_layout
@@ -41,7 +42,7 @@ from .mcap_log import LogWriter
 from .run import BREAKING_STEEPNESS, package_versions
 from .subsystems.closed_cushion import WALL_C_D, ClosedCushion
 from .subsystems.generalized_body import GeneralizedBody, dof_states
-from .waves import WaveComponents, calm, column_coefficients, sea_record, wavenumber
+from .waves import WaveComponents, calm, column_coefficients, sea_from_record, sea_record, wavenumber
 from .waves.table import wave_table
 
 LOG = logging.getLogger(__name__)
@@ -340,8 +341,8 @@ def run_acss(vessel: AcssVessel, sea: WaveComponents, duration_s: float, dt_s: f
     run = simulate_acss(model, duration_s, sea=sea, initial=initial, ramp_s=ramp_s, log_every=log_every)
     if log_path is not None:
         write_acss_log(log_path, model, run, metadata={
-            "vessel": {"name": vessel.name, "kind": "acss", "toml": vessel.source_text or "",
-                       "source_path": vessel.source_path or ""},
+            "vessel": {"name": vessel.name, "kind": "acss", "toml": acss_resolved_toml(vessel),
+                       "source_toml": vessel.source_text or "", "source_path": vessel.source_path or ""},
             "sea": sea_record(sea, 0.0),
             "run": {"duration_s": repr(duration_s), "dt_s": repr(dt_s), "ramp_s": repr(ramp_s),
                     "log_rate_hz": repr(1.0 / (log_every * dt_s)), "initial": json.dumps(dict(initial or {}))},
@@ -352,6 +353,41 @@ def run_acss(vessel: AcssVessel, sea: WaveComponents, duration_s: float, dt_s: f
             "versions": package_versions(),
         })
     return run
+
+
+def acss_resolved_toml(vessel: AcssVessel) -> str:
+    """The vessel file as TOML that loads without its folder (``hydro.file`` made absolute)."""
+    data = vessel.model_dump(exclude_none=True)
+    if vessel.hydro_path() is not None:
+        data["hydro"]["file"] = str(vessel.hydro_path().resolve())
+    return tomli_w.dumps(data)
+
+
+@dataclass(frozen=True)
+class AcssCase:
+    """What a barge's run log records: enough to run the same case again (``ses-sim run --from``)."""
+
+    vessel: AcssVessel
+    sea: WaveComponents
+    duration_s: float
+    dt_s: float
+    ramp_s: float
+    initial: dict[str, float]
+    log_rate_hz: float
+
+
+def acss_case_from_log(path: str | Path) -> AcssCase:
+    """The case a barge's run log records (:func:`run_acss`'s metadata); one-line errors for a log without it."""
+    from .mcap_log import read_metadata
+
+    meta = read_metadata(path)
+    try:
+        vessel = acss_from_toml(meta["vessel"]["toml"], source=f"{path} (vessel record)")
+        run = meta["run"]
+        return AcssCase(vessel, sea_from_record(meta["sea"]), float(run["duration_s"]), float(run["dt_s"]),
+                        float(run["ramp_s"]), json.loads(run["initial"]), float(run["log_rate_hz"]))
+    except (KeyError, ValueError) as err:
+        raise ConfigError(f"--from {path}: the log has no complete run record ({err})") from None
 
 
 def write_acss_log(path: str | Path, model: AcssModel, run: AcssRun, metadata: dict[str, dict[str, str]]) -> None:

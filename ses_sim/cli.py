@@ -311,8 +311,33 @@ def _refuse_acss_log(path: Path, what: str) -> None:
 def _cmd_run_acss(args) -> int:
     """`ses-sim run` of an air-cushion supported structure: calm water, a regular or an irregular head sea
     at zero speed."""
+    from .acss import acss_case_from_log, acss_summary, read_acss_data, run_acss
+
+    if args.from_log is not None:                   # the log's case; only --out and --quiet apply
+        case = acss_case_from_log(args.from_log)
+        vessel = case.vessel
+        out = args.out if args.out is not None else Path(f"{vessel.name}.mcap")
+        check_output("--out", out, "run log (MCAP)", inputs=(args.from_log, vessel.hydro_path()))
+        data, sha256 = read_acss_data(vessel)
+        sea, duration, dt, ramp, initial, rate = (case.sea, case.duration_s, case.dt_s, case.ramp_s, case.initial,
+                                                  case.log_rate_hz)
+    else:
+        vessel, out, data, sha256, sea, initial = _acss_case_of_args(args)
+        duration, dt, ramp, rate = args.duration, args.dt, args.ramp if sea.n_components else 0.0, args.log_rate
+    run = run_acss(vessel, sea, duration, dt, ramp_s=ramp, initial=initial, log_path=out, log_rate_hz=rate,
+                   data=(data, sha256))
+    if run.status != "completed":
+        print(f"ses-sim: error: {run.message} (the log up to it: {out})", file=sys.stderr)
+        return 2
+    print(acss_summary(vessel, run, after_s=ramp))
+    print(f"log written: {out}")
+    return 0
+
+
+def _acss_case_of_args(args):
+    """The barge, its log path, data, sea and free-decay start of ``ses-sim run``'s options."""
     from . import waves
-    from .acss import acss_summary, read_acss_data, run_acss, static_deflection
+    from .acss import read_acss_data, static_deflection
     from .acss_config import load_acss
     from .errors import ConfigError
     from .run import RunOptions, cut_irregular_sea
@@ -324,7 +349,7 @@ def _cmd_run_acss(args) -> int:
         option = "--" + ship_only[0].replace("_", "-")
         raise ConfigError(f"{option}: not an option of an air-cushion supported structure (a ship's); it takes "
                           "--sea, --height, --period, --hs, --tp, --gamma, --seed, --accept-spectrum-cut, "
-                          "--duration, --dt, --log-rate, --ramp, --initial-heave, --initial-pitch, --out")
+                          "--duration, --dt, --log-rate, --ramp, --initial-heave, --initial-pitch, --out, --from")
     args.sea = args.sea or "calm"
     check_ranges(args, RUN_OPTION_RANGES)
     vessel = load_acss(args.vessel)
@@ -343,14 +368,7 @@ def _cmd_run_acss(args) -> int:
         if value != 0.0:  # released from the static deflection under a load on the DOF
             for name, v in static_deflection(data, dof, value).items():
                 initial[name] = initial.get(name, 0.0) + v
-    run = run_acss(vessel, sea, args.duration, args.dt, ramp_s=args.ramp if sea.n_components else 0.0,
-                   initial=initial, log_path=out, log_rate_hz=args.log_rate, data=(data, sha256))
-    if run.status != "completed":
-        print(f"ses-sim: error: {run.message} (the log up to it: {out})", file=sys.stderr)
-        return 2
-    print(acss_summary(vessel, run, after_s=args.ramp if sea.n_components else 0.0))
-    print(f"log written: {out}")
-    return 0
+    return vessel, out, data, sha256, sea, initial
 
 
 def _run_case(args):
@@ -364,7 +382,6 @@ def _run_case(args):
     if args.from_log is not None:
         if not args.from_log.is_file():
             raise ConfigError(f"--from: {args.from_log}: no such log file")
-        _refuse_acss_log(args.from_log, "--from")
         vessel, sea, options = case_from_log(args.from_log)
         return vessel, sea, replace(options, progress=not args.quiet, keep_traces=False)
     vessel = load_vessel(args.vessel)
@@ -386,7 +403,8 @@ def _cmd_run(args) -> int:
     from .run import COMPLETED, STOPPED, simulate
     from .summary import summary_table
 
-    if args.from_log is None and _is_acss(args.vessel):
+    acss = _log_kind(args.from_log) == "acss" if args.from_log is not None else _is_acss(args.vessel)
+    if acss:
         return _cmd_run_acss(args)
     vessel, sea, options = _run_case(args)
     out = args.out if args.out is not None else Path(f"{vessel.name}.mcap")

@@ -58,8 +58,9 @@ def test_run_writes_a_log_of_the_case_with_the_frequency_domain_motions(tmp_path
     assert "pitch" in out and "log written: barge.mcap" in out
     meta = read_metadata(tmp_path / "barge.mcap")
     vessel = load_acss("acss-barge")
-    assert meta["vessel"]["kind"] == "acss" and meta["vessel"]["toml"] == vessel.source_text
-    assert acss_from_toml(meta["vessel"]["toml"]).structure() == vessel.structure()
+    assert meta["vessel"]["kind"] == "acss" and meta["vessel"]["source_toml"] == vessel.source_text
+    logged = acss_from_toml(meta["vessel"]["toml"])          # loads without the vessel file's folder
+    assert logged.structure() == vessel.structure() and logged.hydro_path() == vessel.hydro_path().resolve()
     sea = sea_from_record(meta["sea"])
     assert sea.kind == "regular" and sea.amplitude[0] == pytest.approx(height / 2) and sea.omega[0] == pytest.approx(omega)
     log = read_log(tmp_path / "barge.mcap")
@@ -72,7 +73,13 @@ def test_run_writes_a_log_of_the_case_with_the_frequency_domain_motions(tmp_path
     # the replay takes it (its scene: tests/test_acss_replay.py); the log's other commands refuse it in one line
     code, out, err = ses_sim_cli("replay", "barge.mcap", "--save", "barge.rrd", cwd=tmp_path)
     assert code == 0 and (tmp_path / "barge.rrd").read_bytes()[:4] == b"RRF2", err
-    for command in (("stats", "barge.mcap"), ("run", "--from", "barge.mcap", "--out", "again.mcap")):
+    # --from runs the same case again, bit for bit
+    code, _, err = ses_sim_cli("run", "--from", "barge.mcap", "--out", "again.mcap", cwd=tmp_path)
+    assert code == 0, err
+    again = read_log(tmp_path / "again.mcap")
+    for name in log.data_vars:
+        np.testing.assert_array_equal(again[name].values, log[name].values, err_msg=name)
+    for command in (("stats", "barge.mcap"),):
         code, _, err = ses_sim_cli(*command, cwd=tmp_path)
         assert code == 2 and "air-cushion supported structure" in err and "Traceback" not in err, command
 
