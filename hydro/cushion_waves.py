@@ -98,6 +98,7 @@ import numpy as np
 import xarray as xr
 from scipy.special import exp1, sici
 
+from .complex_values import split_complex
 from .state_space import (_basis, _constrained_lstsq, _realize, _stabilize, _upper_poles,
                           _weighted_rows)
 
@@ -659,7 +660,7 @@ def fit_state_space(omega_rad_s, response, dc_value: float, *, order: int | None
     if max_err > tolerance:
         # the caller decides whether that is an error (ses_sim.subsystems.cushion_waves: it is)
         log.info("cushion-wave fit: order %d reaches max relative error %.3g > %.3g",
-                    ss.order, max_err, tolerance)
+                 ss.order, max_err, tolerance)
     else:
         log.info("cushion-wave fit: order %d, max relative error %.3g", ss.order, max_err)
     return ss
@@ -668,16 +669,6 @@ def fit_state_space(omega_rad_s, response, dc_value: float, *, order: int | None
 # --------------------------------------------------------------------------
 # Dataset
 # --------------------------------------------------------------------------
-
-def _split_complex(ds: xr.Dataset) -> xr.Dataset:
-    """Complex variables as real and imaginary parts along ``complex`` (``re``, ``im``)."""
-    out = ds.copy()
-    for name in list(out.data_vars):
-        da = out[name]
-        if np.iscomplexobj(da.values):
-            out[name] = xr.concat([da.real, da.imag], dim="complex").assign_attrs(da.attrs)
-    return out.assign_coords(complex=("complex", ["re", "im"]))
-
 
 def cushion_wave_dataset(omega_e_rad_s, speeds_m_s, x_aft_m: float, x_fwd_m: float, *,
                          beam_m: float | None = None, rho: float = RHO_WATER,
@@ -747,4 +738,4 @@ def cushion_wave_dataset(omega_e_rad_s, speeds_m_s, x_aft_m: float, x_fwd_m: flo
         ds["volume_3d"] = (dims, float(beam_m) * vol, {"units": "m^3/Pa",
                                                        "long_name": "beam x volume"})
         ds.attrs["beam_m"] = float(beam_m)
-    return _split_complex(ds)
+    return split_complex(ds)

@@ -29,12 +29,12 @@ import tomli_w
 import xarray as xr
 
 from .acss_config import AcssVessel, acss_from_toml
-from .analysis.complex_values import split_complex
 from .analysis.linear import frequency_response, linearise, memory_impedance
 from .assembly import Layout, compile_layout
 from .errors import ConfigError, HydroDataError
 from .hull import excitation_at
 from .hydro.acss_barge import HEAD_SEAS, barge_of, without_modes
+from .hydro.complex_values import split_complex
 from .hydro.dataset import read_hydro, write_hydro
 from .hydro.kernels import ogilvie_check, retardation_kernels
 from .integrator import STATUS_OK

@@ -449,7 +449,7 @@ def _cmd_run(args) -> int:
 def _cmd_rao(args) -> int:
     import numpy as np
 
-    from .analysis.complex_values import merge_complex
+    from .hydro.complex_values import merge_complex
     from .analysis.linear import linear_rao
     from .analysis.plots import plot_raos, rao_table
     from .analysis.rao import SETTLE_CHANNELS, RaoOptions, default_frequencies, rao_set, wave_frequency_of

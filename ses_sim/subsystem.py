@@ -47,6 +47,16 @@ they call no numba function of another module.
 """
 
 
+@kernel
+def row_dot(P, offset: int, values) -> float:
+    """``Σ_j P[offset + j] values[j]``: a packed parameter row times a tuple of signals (a stage's
+    vector argument), the flat loop the generated right-hand side inlines."""
+    acc = 0.0
+    for j in range(len(values)):
+        acc += P[offset + j] * values[j]
+    return acc
+
+
 @dataclass(frozen=True)
 class State:
     """A continuous state. ``derivative`` names the signal that is its time derivative."""

@@ -8,6 +8,7 @@ import sys
 import tomllib
 from importlib import resources
 
+import numpy as np
 import pytest
 
 from ses_sim.config import Vessel, load_vessel, vessel_from_dict
@@ -57,3 +58,36 @@ def ses_sim_cli(*args, cwd=None, timeout=600):
     """``ses-sim ARGS`` in a fresh interpreter: its exit status, stdout and stderr."""
     return subprocess.run([sys.executable, "-m", "ses_sim", *args], capture_output=True, text=True, cwd=cwd,
                           timeout=timeout)
+
+
+def rrd_chunks(path, entity=None, store=None):
+    """The chunks of a Rerun ``.rrd`` (rerun-sdk's own reader), of one entity or all."""
+    from rerun.chunk import RrdReader
+
+    chunks = RrdReader(path).stream(store=store).to_chunks()
+    return [c for c in chunks if entity is None or c.entity_path == entity]
+
+
+def rrd_temporal(path, entity, component):
+    """(times [s], values as a Python list per row) of one component of an entity of an ``.rrd``."""
+    times, values = [], []
+    for chunk in rrd_chunks(path, entity):
+        if chunk.is_static:
+            continue
+        batch = chunk.to_record_batch()
+        if component not in batch.schema.names:
+            continue
+        times.append(batch.column("sim_time").cast("int64").to_numpy() / 1e9)
+        values.extend(batch.column(component).to_pylist())
+    t = np.concatenate(times)
+    order = np.argsort(t, kind="stable")
+    return t[order], [values[i] for i in order]
+
+
+def rrd_static(path, entity, component):
+    """The static value of one component of an entity of an ``.rrd``."""
+    for chunk in rrd_chunks(path, entity):
+        batch = chunk.to_record_batch()
+        if chunk.is_static and component in batch.schema.names:
+            return batch.column(component).to_pylist()[0]
+    raise AssertionError(f"no static {component} on {entity}")

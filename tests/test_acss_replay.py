@@ -27,6 +27,7 @@ from ses_sim.hydro.acss_barge import barge_of
 from ses_sim.mcap_log import read_log, read_metadata
 from ses_sim.replay import APPLICATION_ID
 from ses_sim.run import RunOptions, simulate
+from conftest import rrd_chunks as _chunks, rrd_static as _static, rrd_temporal as _temporal
 
 HEIGHT_M, PERIOD_S, RAMP_S, DURATION_S, DT_S = 0.004, 1.8, 2.0, 10.0, 0.01
 ROLL0_RAD = 0.01  #: a roll decay on top of the head wave, so that the log rolls as well as pitches
@@ -61,35 +62,6 @@ def rrd(barge_log, tmp_path_factory):
     path = tmp_path_factory.mktemp("acss_rrd") / "b.rrd"
     assert ar.acss_replay_to_rrd(barge_log, path) == path
     return path
-
-
-def _chunks(path, entity=None, store=None):
-    chunks = RrdReader(path).stream(store=store).to_chunks()
-    return [c for c in chunks if entity is None or c.entity_path == entity]
-
-
-def _temporal(path, entity, component):
-    """(times [s], values as a Python list per row) of one component of an entity."""
-    times, values = [], []
-    for chunk in _chunks(path, entity):
-        if chunk.is_static:
-            continue
-        batch = chunk.to_record_batch()
-        if component not in batch.schema.names:
-            continue
-        times.append(batch.column("sim_time").cast("int64").to_numpy() / 1e9)
-        values.extend(batch.column(component).to_pylist())
-    t = np.concatenate(times)
-    order = np.argsort(t, kind="stable")
-    return t[order], [values[i] for i in order]
-
-
-def _static(path, entity, component):
-    for chunk in _chunks(path, entity):
-        batch = chunk.to_record_batch()
-        if chunk.is_static and component in batch.schema.names:
-            return batch.column(component).to_pylist()[0]
-    raise AssertionError(f"no static {component} on {entity}")
 
 
 def _frame(t, time_s):

@@ -349,7 +349,7 @@ def test_a_bad_hull_mesh_or_a_mismatched_hydro_file_is_one_line_and_exit_2(tmp_p
 def test_the_linear_model_of_the_nonlinear_restoring_is_the_linear_model(ses35):
     """The frequency-domain model linearises the nonlinear kernel with the same reduced excitation: its RAOs
     are those of the linear restoring within 0.5 % of each peak (the table's C55 against the BEM mesh's)."""
-    from ses_sim.analysis.complex_values import merge_complex
+    from ses_sim.hydro.complex_values import merge_complex
     from ses_sim.analysis.linear import linear_rao
 
     omega = np.linspace(0.3, 1.0, 12)

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from ses_sim.analysis.complex_values import merge_complex, split_complex
+from ses_sim.hydro.complex_values import merge_complex, split_complex
 from ses_sim.analysis.harmonics import harmonic_fit
 from ses_sim.analysis.linear import linear_rao
 from ses_sim.analysis.rao import RaoOptions, rao_set, wave_frequency_of

@@ -8,7 +8,7 @@ import pytest
 import xarray as xr
 
 from conftest import ses_sim_cli
-from ses_sim.analysis.complex_values import merge_complex
+from ses_sim.hydro.complex_values import merge_complex
 from ses_sim.analysis.linear import linear_rao, natural_modes
 from ses_sim.analysis.rao import RaoOptions, rao_set, wave_frequency_of
 from ses_sim.cases import CaseFailure, run_cases

@@ -25,6 +25,7 @@ from ses_sim.hydro import geometry as geo
 from ses_sim.mcap_log import read_log
 from ses_sim.model import assemble
 from ses_sim.run import RunOptions, simulate
+from conftest import rrd_chunks as _chunks, rrd_static as _static, rrd_temporal as _temporal
 
 DURATION_S = 6.0
 WAVE = dict(height_m=0.6, period_s=3.0)
@@ -53,36 +54,6 @@ def rrd(run_log, tmp_path_factory):
     path = tmp_path_factory.mktemp("rrd") / "run.rrd"
     assert replay.replay_to_rrd(run_log[0], path) == path
     return path
-
-
-def _chunks(path, entity=None, store=None):
-    reader = RrdReader(path)
-    chunks = reader.stream(store=store).to_chunks()
-    return [c for c in chunks if entity is None or c.entity_path == entity]
-
-
-def _temporal(path, entity, component):
-    """(times [s], values as a Python list per row) of one component of an entity."""
-    times, values = [], []
-    for chunk in _chunks(path, entity):
-        if chunk.is_static:
-            continue
-        batch = chunk.to_record_batch()
-        if component not in batch.schema.names:
-            continue
-        times.append(batch.column("sim_time").cast("int64").to_numpy() / 1e9)
-        values.extend(batch.column(component).to_pylist())
-    t = np.concatenate(times)
-    order = np.argsort(t, kind="stable")
-    return t[order], [values[i] for i in order]
-
-
-def _static(path, entity, component):
-    for chunk in _chunks(path, entity):
-        batch = chunk.to_record_batch()
-        if chunk.is_static and component in batch.schema.names:
-            return batch.column(component).to_pylist()[0]
-    raise AssertionError(f"no static {component} on {entity}")
 
 
 def test_rrd_has_the_entities_and_one_recording(rrd, run_log):

@@ -32,7 +32,7 @@ from ..model import CraftModel
 from ..waves import WaveComponents, column_coefficients, encounter_frequency, wavenumber
 from ..hydro.forward_speed import ADDED_MASS_TAIL_POWER
 from ..hydro.kernels import DEFAULT_TAIL_POWER
-from .complex_values import split_complex
+from ..hydro.complex_values import split_complex
 
 LOG = logging.getLogger(__name__)
 

@@ -25,7 +25,7 @@ from ..hull import load_hull_hydrodynamics, read_hull_data
 from ..run import COMPLETED, RunOptions, check_sea, simulate
 from ..hydro.encounter import encounter_frequency as encounter_frequency_of
 from ..waves import encounter_frequency, regular, wavenumber
-from .complex_values import split_complex
+from ..hydro.complex_values import split_complex
 from .harmonics import harmonic_fits, whole_periods
 
 LOG = logging.getLogger(__name__)

@@ -18,7 +18,7 @@ from scipy import signal, stats
 from ..config import Vessel
 from ..errors import ConfigError
 from ..waves import WaveComponents, spectrum_function
-from .complex_values import merge_complex
+from ..hydro.complex_values import merge_complex
 
 LOG = logging.getLogger(__name__)
 

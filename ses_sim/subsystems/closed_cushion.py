@@ -24,8 +24,8 @@ import xarray as xr
 
 from ..hydro.acss_barge import barge_of
 from ..plenum import air_density, excess_pressure, orifice_flow
-from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, kernel
-from .generalized_body import dof_states, force_sum, row_dot
+from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, kernel, row_dot
+from .generalized_body import dof_states, force_sum
 
 #: air density at the ambient pressure [kg/m³]: the air mass's scale only, as nothing leaks
 RHO_AIR = 1.225

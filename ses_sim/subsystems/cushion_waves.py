@@ -22,7 +22,7 @@ import functools
 
 from ..errors import ConfigError
 from ..hydro.cushion_waves import PatchStateSpace, fit_state_space, steady_volume, volume_transfer
-from ..subsystem import Channel, Contribution, Stage, State, Subsystem, kernel
+from ..subsystem import Channel, Contribution, Stage, State, Subsystem, kernel, row_dot
 
 #: Default band of the fit [rad/s]: 1–20 rad/s about the ses35 cushion resonance (~11 rad/s).
 DEFAULT_BAND = (1.0, 20.0)
@@ -31,23 +31,11 @@ FIT_TOLERANCE = 0.01
 
 
 @kernel
-def water_volume(c, c_off: int, x) -> float:
-    """V_w = Σ c_k x_k [m³] (``c`` already multiplied by the beam)."""
-    acc = 0.0
-    for k in range(len(x)):
-        acc += c[c_off + k] * x[k]
-    return acc
-
-
-@kernel
-def state_rate(a, a_off: int, b, b_off: int, row: float, x, p_cushion: float, p_ref: float) -> float:
-    """Row ``row`` of ẋ = A x + B (p_c − p_ref) (A row-major)."""
+def state_rate(P, ab: int, row: float, x, p_cushion: float, p_ref: float) -> float:
+    """Row ``row`` of ẋ = A x + B (p_c − p_ref); ``P[ab:]`` holds A row-major, then B."""
     i = int(row)
     n = len(x)
-    acc = b[b_off + i] * (p_cushion - p_ref)
-    for k in range(n):
-        acc += a[a_off + i * n + k] * x[k]
-    return acc
+    return P[ab + n * n + i] * (p_cushion - p_ref) + row_dot(P, ab + i * n, x)
 
 
 def fit_for_vessel(vessel, band: tuple[float, float] = DEFAULT_BAND, n_omega: int = 300,
@@ -105,15 +93,15 @@ class CushionWaves(Subsystem):
 
     def parameters(self):
         beam = self.vessel.cushion.beam_m
-        return {"a": self.fit.a.ravel(), "b": self.fit.b, "c": beam * self.fit.c,
+        return {"ab": np.concatenate([self.fit.a.ravel(), self.fit.b]), "c": beam * self.fit.c,
                 "rows": np.arange(self.fit.order, dtype=float),
                 # the pressure about which the states oscillate: the equilibrium's
                 "p_ref": 0.0}
 
     def stages(self):
-        rate = tuple(Stage(state_rate, ("P@a", "P@b", f"p.rows[{k}]", self._names, "p_cushion", "p.p_ref"),
+        rate = tuple(Stage(state_rate, ("P@ab", f"p.rows[{k}]", self._names, "p_cushion", "p.p_ref"),
                            (f"d_{n}",)) for k, n in enumerate(self._names))
-        return (Stage(water_volume, ("P@c", self._names), ("v_cushion_waves",)),) + rate
+        return (Stage(row_dot, ("P@c", self._names), ("v_cushion_waves",)),) + rate
 
     def contributions(self):
         return (Contribution("v_cushion_waves", self.volume_sum, -1.0),)

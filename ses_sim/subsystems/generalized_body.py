@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, WaveTerm, kernel
+from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, WaveTerm, kernel, row_dot
 
 #: names and units of the rigid DOFs, by the BEM's DOF name
 RIGID = {
@@ -47,15 +47,6 @@ def acceleration_signal(dof: str) -> str:
 def force_sum(dof: str) -> str:
     """The summed generalized force on a DOF [N, N m]; other subsystems contribute to it."""
     return f"force_{dof_states(dof)[0]}"
-
-
-@kernel
-def row_dot(P, offset: int, values) -> float:
-    """``Σ_j P[offset + j] values[j]``: one row of a matrix times a vector of signals."""
-    acc = 0.0
-    for j in range(len(values)):
-        acc += P[offset + j] * values[j]
-    return acc
 
 
 @kernel
