@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import logging
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import Sequence
 
 import numpy as np
@@ -179,8 +179,15 @@ class AcssBarge:
 
 
 def barge_of(ds: xr.Dataset) -> AcssBarge:
-    """The barge a dataset of :func:`solve_cushion_modes` was solved for (from its ``barge_*`` attrs)."""
-    return AcssBarge(**{k.removeprefix("barge_"): v for k, v in ds.attrs.items() if k.startswith("barge_")})
+    """The barge a coupled dataset was solved for (from its ``barge_*`` attrs).
+
+    Raises ``ValueError`` when the attrs do not describe one (not a barge's coupled data).
+    """
+    names = [f.name for f in fields(AcssBarge)]
+    missing = [n for n in names if f"barge_{n}" not in ds.attrs]
+    if missing:
+        raise ValueError(f"not the coupled data of a barge: no attribute barge_{missing[0]}")
+    return AcssBarge(**{n: ds.attrs[f"barge_{n}"] for n in names})
 
 
 def rect_moments(rects) -> dict[str, float]:
@@ -273,7 +280,7 @@ def rigid_stiffness(barge: AcssBarge, dofs: Sequence[str], rotation_center_z_m: 
     """Hydrostatic and gravity stiffness of the rigid DOFs, the air spring excluded.
 
     The walls' waterplane and buoyancy, the weight, and the mean cushion pressure's
-    effect on a rotated barge (module docstring): the air-borne weight ``rho g A_c h``
+    effect on a rotated barge (:mod:`ses_sim.hydro.cushion_modes`, "Equations"): the air-borne weight ``rho g A_c h``
     acts at the centroid ``z = -h/2`` of the water the cushion displaces, and the inner
     surface, staying level, adds no waterplane inertia. So for roll and pitch about
     ``(0, 0, z_R)``::

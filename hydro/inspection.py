@@ -99,7 +99,8 @@ def inspect_cushion_modes(path: str | os.PathLike, png_path: str | os.PathLike, 
     lines.append("  natural frequencies [rad/s] with the modes / with a rigid inner surface: " + ", ".join(
         f"{d} {float(nf.omega_n.sel(rigid_dof=d)):.3f} / {float(rigid_surface.omega_n.sel(rigid_dof=d)):.3f}"
         for d in rigid))
-    lines.append(f"  kernels ({kernel_duration_s:g} s): Ogilvie added-mass error {og.attrs['max_added_mass_error']:.3f} "
+    lines.append(f"  kernels ({kernel_duration_s:g} s): Ogilvie added-mass error "
+                 f"{og.attrs['max_added_mass_error']:.3f} "
                  f"(worst {worst.influenced_dof.values[0]} <- {worst.radiating_dof.values[0]}), damping error "
                  f"{og.attrs['max_damping_error']:.3f}, of each pair's scale")
     with warnings.catch_warnings(record=True) as caught:

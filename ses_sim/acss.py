@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Mapping
 
 import numpy as np
+import scipy.linalg
 import scipy.optimize
 import tomli_w
 import xarray as xr
@@ -49,6 +50,8 @@ LOG = logging.getLogger(__name__)
 
 #: length of the coupled radiation kernels [s]: the lid modes' kernels decay within it
 DEFAULT_KERNEL_DURATION_S = 10.0
+#: a run warns when the kernels' Ogilvie added-mass error exceeds this share of a pair's scale
+OGILVIE_WARNING = 0.2
 
 
 @dataclass(frozen=True)
@@ -177,9 +180,7 @@ def simulate_acss(model: AcssModel, duration_s: float, *, sea: WaveComponents | 
     traces["time"].attrs["units"] = "s"
     if status == STATUS_OK:
         return AcssRun(traces, "completed", "completed")
-    message = layout.status_messages()[status]
-    LOG.warning("run stopped at t = %.3f s: %s", steps * dt, message)
-    return AcssRun(traces, "stopped", f"at t = {steps * dt:.3f} s: {message}")
+    return AcssRun(traces, "stopped", f"at t = {steps * dt:.3f} s: {layout.status_messages()[status]}")
 
 
 def static_deflection(data: xr.Dataset, dof: str, value: float) -> dict[str, float]:
@@ -249,10 +250,6 @@ def decay_fit(t: np.ndarray, x: np.ndarray, floor: float = 0.1) -> tuple[float, 
 
 
 # --------------------------------------------------------------------------- a vessel file's barge
-#: the settings a coupled data file must have been solved with to serve a vessel file
-_DATA_SETTINGS = ("basis", "n_x", "n_y", "panel_size_m")
-
-
 def build_acss_data(vessel: AcssVessel, path: str | Path, progress: bool = True) -> Path:
     """Solve the coupled BEM of a vessel file's barge (Capytaine) and write it to ``path`` (NetCDF).
 
@@ -289,9 +286,13 @@ def read_acss_data(vessel: AcssVessel) -> tuple[xr.Dataset, str]:
         data = read_hydro(path)
     except (OSError, ValueError, KeyError) as err:
         raise HydroDataError(f"hydro.file: {path}: cannot be read ({err}): {fix}") from None
-    if "air_volume_change" not in data:
-        raise HydroDataError(f"hydro.file: {path}: not the coupled data of a barge and its cushion modes: {fix}")
-    built = barge_of(data)
+    try:
+        built = barge_of(data)
+        settings = {key: data.attrs[key] for key in ("basis", "n_x", "n_y", "panel_size_m")}
+        data["air_volume_change"]
+    except (KeyError, ValueError):
+        raise HydroDataError(f"hydro.file: {path}: not the coupled data of a barge and its cushion modes: {fix}") \
+            from None
     if built != vessel.structure():
         differ = [k for k, v in asdict(vessel.structure()).items() if getattr(built, k) != v]
         raise HydroDataError(f"hydro.file: {path} was solved for another barge ({', '.join(differ)} differ): {fix}")
@@ -300,18 +301,51 @@ def read_acss_data(vessel: AcssVessel) -> tuple[xr.Dataset, str]:
     if vessel.modes.basis == "panels":
         wanted.pop("n_x"), wanted.pop("n_y")
     for key, value in wanted.items():
-        built_with = data.attrs[key]
+        built_with = settings[key]
         built_with = built_with.item() if isinstance(built_with, np.generic) else built_with
         if built_with != value:
             raise HydroDataError(f"hydro.file: {path} was solved with {key} = {built_with!r}, the vessel file "
                                  f"asks for {value!r}: {fix}")
+    grid = vessel.omega_rad_s()
+    if data.omega.size != len(grid) or not np.allclose(data.omega.values, grid, rtol=1e-9, atol=0.0):
+        raise HydroDataError(f"hydro.file: {path} was solved at other frequencies than the vessel file's "
+                             f"(hydro.omega_min_rad_s, omega_max_rad_s, d_omega_rad_s): {fix}")
     if not vessel.modes.enabled:
         data = without_modes(data)
     return data, hashlib.sha256(raw).hexdigest()
 
 
+def max_stable_dt(data: xr.Dataset) -> float:
+    """The largest time step [s] RK4 carries the barge's fastest undamped mode with (|ω dt| ≤ 2.5).
+
+    The fastest mode is usually the deck against the inner water on the closed air spring,
+    ``(M + A∞)⁻¹ (C_hs + C_air)``'s largest eigenvalue.
+    """
+    dims = ("influenced_dof", "radiating_dof")
+    mass = (data["mass"] + data["added_mass_inf"]).transpose(*dims).values
+    stiffness = (data["hydrostatic_stiffness"] + data["air_stiffness"]).transpose(*dims).values
+    omega_max = float(np.sqrt(np.max(np.abs(scipy.linalg.eigvals(stiffness, mass)))))
+    return 2.5 / omega_max
+
+
+def check_acss_start(model: AcssModel, y0: np.ndarray) -> None:
+    """Refuse a start that opens the gap under a wall, or leaves the motions' range (:class:`ConfigError`)."""
+    positions = np.array([y0[model.layout.state(dof_states(d)[0])] for d in model.dofs])
+    barge = barge_of(model.data)
+    for sub in model.layout.subsystems:
+        if isinstance(sub, ClosedCushion):
+            widest = float(sub.gaps(positions).max())
+            if widest > 0.0:
+                where = "the cushion" if sub.cushion == "cushion" else f"the {sub.cushion} cushion"
+                margin = barge.draft_m - barge.inner_level_m
+                raise ConfigError(f"initial state: it opens the gap under a wall of {where} by "
+                                  f"{1e3 * widest:.0f} mm (the walls reach {1e3 * margin:.0f}"
+                                  " mm below the inner water at rest): a smaller --initial-heave or --initial-pitch")
+
+
 def check_acss_sea(sea: WaveComponents, data: xr.Dataset) -> None:
-    """Refuse waves outside the coupled data's frequencies, or a regular wave that would break."""
+    """Refuse waves outside the coupled data's frequencies, a regular wave that would break, or one
+    whose troughs would uncover the walls' bottoms."""
     if sea.n_components == 0:
         return
     w = data.omega.values
@@ -323,6 +357,11 @@ def check_acss_sea(sea: WaveComponents, data: xr.Dataset) -> None:
     if sea.kind == "regular" and steepness > BREAKING_STEEPNESS:
         raise ConfigError(f"sea: a regular wave of H/λ = {steepness:.3g} is steeper than the breaking limit 1/7: "
                           "lower --height or lengthen --period")
+    draft = barge_of(data).draft_m
+    trough = float(sea.amplitude[0]) if sea.kind == "regular" else float(2.0 * np.sqrt(0.5 * np.sum(sea.amplitude**2)))
+    if trough >= draft:
+        raise ConfigError(f"sea: troughs {trough:.3g} m deep (the amplitude, or Hs/2) would uncover the walls' bottoms "
+                          f"({draft:g} m deep): a smaller --height or --hs")
 
 
 def run_acss(vessel: AcssVessel, sea: WaveComponents, duration_s: float, dt_s: float, *, ramp_s: float = 0.0,
@@ -336,8 +375,23 @@ def run_acss(vessel: AcssVessel, sea: WaveComponents, duration_s: float, dt_s: f
     """
     data, sha256 = read_acss_data(vessel) if data is None else data
     check_acss_sea(sea, data)
+    if dt_s > max_stable_dt(data):
+        raise ConfigError(f"--dt: {dt_s:g} s is above what RK4 carries the barge's fastest mode with "
+                          f"({max_stable_dt(data):.3g} s: the deck against the inner water on the air spring): "
+                          "a smaller --dt")
     log_every = max(1, round(1.0 / (log_rate_hz * dt_s)))
-    model = acss_model(data, dt_s, vessel.hydro.kernel_duration_s, c_d=vessel.walls.c_d)
+    try:
+        model = acss_model(data, dt_s, vessel.hydro.kernel_duration_s, c_d=vessel.walls.c_d)
+    except ValueError as err:   # kernels that do not decay within the window, a grid too coarse
+        raise HydroDataError(f"hydro.kernel_duration_s: {str(err).splitlines()[0]}") from None
+    if model.ogilvie.attrs["max_added_mass_error"] > OGILVIE_WARNING:
+        LOG.warning("the coupled kernels rebuild the BEM added mass to %.2f of a pair's scale only (worst pair): "
+                    "finer lid panels or fewer modes (ses-sim hydro inspect shows which)",
+                    model.ogilvie.attrs["max_added_mass_error"])
+    y0 = model.rest_state()
+    for name, value in (initial or {}).items():
+        y0[model.layout.state(name)] = value
+    check_acss_start(model, y0)
     run = simulate_acss(model, duration_s, sea=sea, initial=initial, ramp_s=ramp_s, log_every=log_every)
     if log_path is not None:
         write_acss_log(log_path, model, run, metadata={
@@ -405,6 +459,8 @@ def write_acss_log(path: str | Path, model: AcssModel, run: AcssRun, metadata: d
 
 def acss_summary(vessel: AcssVessel, run: AcssRun, after_s: float = 0.0) -> str:
     """A table of the run's motions, modes and cushion pressures after ``after_s``: mean, RMS about it, extremes."""
+    if run.traces.time.size == 0 or float(run.traces.time[-1]) < after_s:
+        after_s = 0.0                               # a run no longer than its ramp: all of it
     tr = run.traces.sel(time=slice(after_s, None))
     rows = [f"{vessel.name}: {run.status} ({tr.sizes['time']} samples from t = {after_s:g} s)",
             f"{'channel':<28}{'units':>8}{'mean':>12}{'std':>12}{'min':>12}{'max':>12}"]

@@ -12,11 +12,13 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
 from .config import Environment, Length, _format_validation_error, _Strict, read_vessel_file, vessel_kind
 from .errors import ConfigError
 from .hydro.acss_barge import AcssBarge
+from .hydro.dataset import MIN_FREQUENCIES
 
 Frequency = Annotated[float, Field(gt=0, le=100.0)]
 
@@ -47,6 +49,12 @@ class Modes(_Strict):
     n_y: Annotated[int, Field(ge=0, le=20)] = 1
 
 
+def frequency_grid(omega_min: float, omega_max: float, d_omega: float) -> list[float]:
+    """``omega_min, omega_min + d_omega, ...`` up to ``omega_max`` (not beyond it) [rad/s]."""
+    n = int(np.floor((omega_max - omega_min) / d_omega + 1e-9))
+    return [round(omega_min + k * d_omega, 10) for k in range(n + 1)]
+
+
 class AcssHydro(_Strict):
     """The coupled BEM data: the file, and the mesh and frequencies ``ses-sim hydro build`` solves it on."""
 
@@ -55,12 +63,16 @@ class AcssHydro(_Strict):
     omega_min_rad_s: Frequency = 0.25
     omega_max_rad_s: Frequency = 7.8
     d_omega_rad_s: Frequency = 0.2
-    kernel_duration_s: Annotated[float, Field(gt=0, le=200.0)] = 10.0
+    kernel_duration_s: Annotated[float, Field(ge=0.5, le=200.0)] = 10.0
 
     @model_validator(mode="after")
     def _range(self) -> "AcssHydro":
         if self.omega_max_rad_s <= self.omega_min_rad_s:
             raise ValueError("omega_max_rad_s: must be above omega_min_rad_s")
+        n = len(frequency_grid(self.omega_min_rad_s, self.omega_max_rad_s, self.d_omega_rad_s))
+        if n < MIN_FREQUENCIES:
+            raise ValueError(f"d_omega_rad_s: {self.d_omega_rad_s:g} rad/s gives {n} frequencies from "
+                             f"omega_min_rad_s to omega_max_rad_s; the kernels need at least {MIN_FREQUENCIES}")
         return self
 
 
@@ -102,8 +114,7 @@ class AcssVessel(_Strict):
     def omega_rad_s(self) -> list[float]:
         """The BEM frequencies [rad/s]."""
         h = self.hydro
-        n = int(round((h.omega_max_rad_s - h.omega_min_rad_s) / h.d_omega_rad_s))
-        return [round(h.omega_min_rad_s + k * h.d_omega_rad_s, 10) for k in range(n + 1)]
+        return frequency_grid(h.omega_min_rad_s, h.omega_max_rad_s, h.d_omega_rad_s)
 
     def hydro_path(self) -> Path | None:
         if self.hydro.file is None:

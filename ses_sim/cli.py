@@ -288,6 +288,16 @@ ACSS_RUN_OPTIONS = ("sea", "height", "period", "hs", "tp", "gamma", "seed", "acc
                     "dt", "log_rate", "ramp", "out", "initial_heave", "initial_pitch", "quiet")
 
 
+def _is_barge_data(path: Path) -> bool:
+    """Whether a NetCDF file holds a barge's coupled walls-and-lid data (not a ship's hull data)."""
+    from .hydro.dataset import read_hydro
+
+    try:
+        return "air_volume_change" in read_hydro(path)
+    except (OSError, ValueError):
+        return False
+
+
 def _log_kind(path: Path) -> str:
     """The kind of craft a run log records ("ses" for a ship; also when it cannot be read: the
     command's own reading says what is wrong)."""
@@ -647,6 +657,17 @@ def _cmd_show(args) -> int:
     return 0
 
 
+def _check_build_target(target: Path, source_path) -> None:
+    """Refuse a hydro build that would write into the installed package or over its input."""
+    from .config import is_builtin
+    from .errors import ConfigError
+
+    if is_builtin(target):
+        raise ConfigError(f"--out: {target} is a data file shipped with the package: it is not rebuilt in place; "
+                          "give --out FILE.nc elsewhere (and point hydro.file of the vessel file at it)")
+    check_output("--out", target, "hydro file (NetCDF)", inputs=(source_path,))
+
+
 def _cmd_hydro(args) -> int:
     from .config import is_builtin, load_vessel
     from .errors import ConfigError
@@ -670,7 +691,7 @@ def _cmd_hydro(args) -> int:
             target = args.out if args.out is not None else vessel.hydro_path()
             if target is None:
                 raise ConfigError(f"hydro build {args.vessel}: give --out FILE.nc, or hydro.file in the vessel file")
-            check_output("--out", Path(target), "hydro file (NetCDF)", inputs=(vessel.source_path,))
+            _check_build_target(Path(target), vessel.source_path)
             print(f"hydro data written: {build_acss_data(vessel, target)}")
             return 0
         vessel = load_vessel(args.vessel)
@@ -680,7 +701,7 @@ def _cmd_hydro(args) -> int:
                               "the vessel file at it)")
         target = args.out if args.out is not None else vessel.hydro_path()
         if target is not None:  # checked before the minutes of BEM
-            check_output("--out", Path(target), "hydro file (NetCDF)", inputs=(vessel.source_path,))
+            _check_build_target(Path(target), vessel.source_path)
         out = build_hull_hydrodynamics(vessel, args.out)
         print(f"hydro data written: {out}")
         return 0
@@ -694,6 +715,8 @@ def _cmd_hydro(args) -> int:
             if not (math.isfinite(value) and lo <= value <= hi):
                 raise ConfigError(f"{option}: {value!r} is outside its range [{lo:g}, {hi:g}]: give a value in it")
         # by default in the working folder: the input may be inside the installed package
+        if args.speed_kn != 0.0 and args.file.is_file() and _is_barge_data(args.file):
+            raise ConfigError("--speed-kn: a barge's coupled data are at zero speed: leave --speed-kn out")
         png = args.png if args.png is not None else Path(args.file.stem + ".png")
         check_output("--png", png, "PNG figure", inputs=(args.file,))
         try:

@@ -33,6 +33,7 @@ import pytest
 from ses_sim.acss import acss_linear_rao, acss_model, decay_fit, simulate_acss, static_deflection
 from ses_sim.analysis.harmonics import harmonic_fit, whole_periods
 from ses_sim.hydro import cushion_modes as cm
+from ses_sim.plenum import ORIFICE_DP_REGULARISATION_PA
 from ses_sim.waves import regular
 
 #: Pinkster et al. (1998), Table I [rad/s].
@@ -158,43 +159,48 @@ def test_small_head_waves_agree_with_the_frequency_domain_model(one, one_model):
 
 
 def test_air_leaks_only_where_the_water_inside_falls_below_a_wall(one, one_model):
-    """A 2 cm wave at the pitch resonance opens gaps under the end walls; 1 cm does not."""
-    sea = {a: regular(2 * a, 2 * np.pi / 4.3) for a in (0.01, 0.02)}
+    """A 1.3 cm wave at the pitch resonance opens gaps under the end walls; 1 cm does not."""
+    sea = {a: regular(2 * a, 2 * np.pi / 4.3) for a in (0.01, 0.013)}
     calm_enough = simulate_acss(one_model, 40.0, sea=sea[0.01], ramp_s=10.0).traces
     assert calm_enough.wall_gap_cushion.max() < 0 and np.all(calm_enough.mdot_leak_cushion.values == 0)
-    run = simulate_acss(one_model, 40.0, sea=sea[0.02], ramp_s=10.0)
+    run = simulate_acss(one_model, 40.0, sea=sea[0.013], ramp_s=10.0)
     assert run.status == "completed", run.message
     tr = run.traces
     t, mass, mdot = tr.time.values, tr.air_mass_cushion.values, tr.mdot_leak_cushion.values
     lost = mass[0] - mass[-1]
-    print(f"\n2 cm wave at 4.3 rad/s: widest gap {1e3 * float(tr.wall_gap_cushion.max()):.1f} mm, open "
+    print(f"\n1.3 cm wave at 4.3 rad/s: widest gap {1e3 * float(tr.wall_gap_cushion.max()):.1f} mm, open "
           f"{100 * np.mean(tr.leak_area_cushion.values > 0):.0f} % of the time, {100 * lost / mass[0]:.0f} % of "
           f"the air lost, pressure down to {float(tr.p_cushion.min()):.0f} Pa (rest 490)")
     assert lost > 0.1 * mass[0]
     # the air mass falls by the leak integrated over the run (trapezoid of the logged flow)
     assert lost == pytest.approx(np.trapezoid(mdot, t), rel=2e-3)
-    # the gap, from the logged motions and modes: the end walls' edges against the water at the
-    # lid panels next to them (the side walls move with roll only, zero in head seas)
+    # the gaps, from the logged motions and modes: each outer wall's edge against the water at the
+    # lid panels next to it (the wall rises by heave + y roll - x pitch where it stands)
     barge = cm.AcssBarge.pinkster_1998(1)
+    a, b = barge.inner_half_length_m, barge.inner_half_beam_m
     modes = [str(m) for m in one.mode.values]
     w = np.stack([tr[f"mode_{m}"].values for m in modes], axis=1) @ one.mode_shape.values
     x, y = one.lid_x.values, one.lid_y.values
-    gaps = []
-    for end, x_wall in ((x.max(), barge.inner_half_length_m), (x.min(), -barge.inner_half_length_m)):
-        at = np.isclose(x, end)
-        wall = tr["heave"].values[:, None] + y[at] * tr["roll"].values[:, None] - x_wall * tr["pitch"].values[:, None]
-        gaps.append(barge.inner_level_m - barge.draft_m + wall - w[:, at])
-    side = np.isclose(np.abs(y), np.abs(y).max())
-    wall = tr["heave"].values[:, None] + np.sign(y[side]) * barge.inner_half_beam_m * tr["roll"].values[:, None] \
-        - x[side] * tr["pitch"].values[:, None]
-    gaps.append(barge.inner_level_m - barge.draft_m + wall - w[:, side])
-    np.testing.assert_allclose(tr.wall_gap_cushion.values, np.concatenate(gaps, axis=1).max(axis=1), atol=1e-12)
-    # through the open area as through an orifice, at the cushion's density (to the orifice's
-    # regularisation near zero pressure difference, 1e-6 here)
+    heave, roll, pitch = (tr[n].values[:, None] for n in ("heave", "roll", "pitch"))
+    dx, dy = 2 * a / np.unique(x.round(9)).size, 2 * b / np.unique(y.round(9)).size
+    gaps, lengths = [], []
+    for at, x_wall, y_wall, length in ((np.isclose(x, x.max()), a, y, dy), (np.isclose(x, x.min()), -a, y, dy),
+                                       (np.isclose(y, y.max()), x, b, dx), (np.isclose(y, y.min()), x, -b, dx)):
+        xw = np.broadcast_to(x_wall, x.shape)[at]
+        yw = np.broadcast_to(y_wall, y.shape)[at]
+        gaps.append(barge.inner_level_m - barge.draft_m + heave + yw * roll - xw * pitch - w[:, at])
+        lengths.append(np.full(at.sum(), length))
+    gaps, lengths = np.concatenate(gaps, axis=1), np.concatenate(lengths)
+    np.testing.assert_allclose(tr.wall_gap_cushion.values, gaps.max(axis=1), atol=1e-12)
+    # each open element an orifice of its gap's height, driven by the head of water below the edge,
+    # at the cushion's density
     rho = mass / tr.v_cushion.values
-    orifice = 0.61 * tr.leak_area_cushion.values * np.sqrt(2 * rho * np.maximum(tr.p_cushion.values, 0))
-    open_ = tr.leak_area_cushion.values > 0
-    np.testing.assert_allclose(mdot[open_], orifice[open_], rtol=1e-5)
+    open_gap = np.maximum(gaps, 0.0)
+    head = 1000 * 9.81 * open_gap                        # ρ_w g gap, regularised as plenum.orifice_flow says
+    root = head / (head**2 + ORIFICE_DP_REGULARISATION_PA**2) ** 0.25
+    flow = 0.61 * (open_gap * lengths * np.sqrt(2 / rho[:, None]) * root).sum(axis=1)
+    np.testing.assert_allclose(tr.leak_area_cushion.values, (open_gap * lengths).sum(axis=1), atol=1e-14)
+    np.testing.assert_allclose(mdot, rho * flow, rtol=1e-9, atol=1e-12 * mdot.max())
 
 
 @pytest.mark.parametrize("n_cushions", [1, 2])

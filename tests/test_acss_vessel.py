@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from conftest import ses_sim_cli as _cli
-from ses_sim.acss import build_acss_data, read_acss_data
+from ses_sim.acss import acss_model, build_acss_data, decay_fit, read_acss_data, simulate_acss, static_deflection
 from ses_sim.acss_config import acss_from_toml, load_acss
 from ses_sim.analysis.harmonics import harmonic_fit, whole_periods
 from ses_sim.config import builtin_vessels
@@ -62,7 +62,8 @@ def test_run_writes_a_log_of_the_case_with_the_frequency_domain_motions(tmp_path
     logged = acss_from_toml(meta["vessel"]["toml"])          # loads without the vessel file's folder
     assert logged.structure() == vessel.structure() and logged.hydro_path() == vessel.hydro_path().resolve()
     sea = sea_from_record(meta["sea"])
-    assert sea.kind == "regular" and sea.amplitude[0] == pytest.approx(height / 2) and sea.omega[0] == pytest.approx(omega)
+    assert sea.kind == "regular" and sea.amplitude[0] == pytest.approx(height / 2)
+    assert sea.omega[0] == pytest.approx(omega)
     log = read_log(tmp_path / "barge.mcap")
     t = log.time.values
     window = whole_periods(t, omega, t[-1], 20)
@@ -98,6 +99,9 @@ def _copy(tmp_path, edit):
     (("--sea", "regular", "--period", "30"), "leave the BEM data"),
     (("--sea", "regular", "--height", "0.5", "--period", "1.0"), "breaking limit"),
     (("--duration", "nan"), "--duration"),
+    (("--initial-pitch", "20"), "opens the gap under a wall of the cushion"),
+    (("--sea", "regular", "--height", "0.4", "--period", "20"), "would uncover the walls' bottoms"),
+    (("--dt", "0.03", "--initial-heave", "0.01"), "--dt: 0.03 s is above what RK4 carries"),
 ])
 def test_bad_run_options_are_refused_in_one_line(args, expected, tmp_path):
     code, out, err = ses_sim_cli("run", "acss-barge", *args, "--out", "x.mcap", cwd=tmp_path)
@@ -111,6 +115,10 @@ def test_bad_run_options_are_refused_in_one_line(args, expected, tmp_path):
     (lambda t: t.replace("kxx_m = 0.223", "kxx_m = 0.223\nkzz_m = 0.3"), "barge.kzz_m: unknown key"),
     (lambda t: t.replace("inner_level_m = 0.05", "inner_level_m = 0.2"), "inner_level_m=0.2 must be above"),
     (lambda t: t.replace("n_cushions = 1", "n_cushions = 3"), "barge.n_cushions"),
+    (lambda t: t.replace("kernel_duration_s = 10.0", "kernel_duration_s = 0.1"), "hydro.kernel_duration_s"),
+    (lambda t: t.replace("kernel_duration_s = 10.0", "kernel_duration_s = 2.0"), "has not decayed"),
+    (lambda t: t.replace("d_omega_rad_s = 0.2", "d_omega_rad_s = 5.0"), "the kernels need at least"),
+    (lambda t: t.replace("d_omega_rad_s = 0.2", "d_omega_rad_s = 0.25"), "solved at other frequencies"),
 ])
 def test_bad_vessel_files_are_refused_in_one_line(edit, expected, tmp_path):
     path = _copy(tmp_path, edit)
@@ -166,3 +174,25 @@ def test_an_irregular_sea_is_the_spectrum_asked_for(tmp_path):
     # the logged wave at the origin is the sea's: 4 sigma within 5 % of Hs (200 s, after the ramp)
     wave = read_log(tmp_path / "j.mcap").wave_origin.sel(time=slice(10.0, None)).values
     assert 4 * wave.std() == pytest.approx(0.01, rel=0.05)
+
+
+@pytest.mark.parametrize("name, n_cushions", [("acss-barge", 1), ("acss-barge-2", 2)])
+def test_the_shipped_data_give_what_the_vessel_files_say(name, n_cushions):
+    """Their provenance: free decays within 4 % of Table I (the time domain, the shipped coupled data)."""
+    table_i = {1: {"Heave": 5.00, "Roll": 2.96, "Pitch": 4.33}, 2: {"Heave": 5.00, "Roll": 2.97, "Pitch": 4.97}}
+    vessel = load_acss(name)
+    assert "within 4 %" in vessel.provenance["modes"]
+    data, _ = read_acss_data(vessel)
+    model = acss_model(data, 0.01, vessel.hydro.kernel_duration_s)
+    for dof, state, value in (("Heave", "heave", 0.005), ("Pitch", "pitch", 0.005), ("Roll", "roll", 0.01)):
+        run = simulate_acss(model, 20.0, initial=static_deflection(data, dof, value))
+        omega_n, _ = decay_fit(run.traces.time.values, run.traces[state].values)
+        assert omega_n == pytest.approx(table_i[n_cushions][dof], rel=0.04), (dof, omega_n)
+
+
+def test_a_run_that_leaves_the_physical_range_stops_in_one_line_and_keeps_its_log(tmp_path):
+    code, _, err = ses_sim_cli("run", "acss-barge", "--sea", "regular", "--height", "0.08", "--period", "1.46",
+                               "--duration", "30", "--out", "r.mcap", cwd=tmp_path)
+    assert code == 2 and "the pitch left the physical range" in err and len(err.strip().splitlines()) == 1, err
+    log = read_log(tmp_path / "r.mcap")
+    assert 0 < float(log.time[-1]) < 30 and float(np.abs(log["pitch"]).max()) > 0.1

@@ -3,7 +3,7 @@
 The 2-D pressure-strip response (:mod:`ses_sim.hydro.cushion_waves`) coupled into the
 cushion's volume by :mod:`ses_sim.subsystems.cushion_waves`. Checked here:
 
-- off by default, the layout has no such subsystem (and the oracle pins the bits);
+- off by default, the layout has no such subsystem (tests/test_oracle.py pins the bits);
 - on, the water the pressure pushes down adds to the cushion's air volume (the sign);
 - on, in a small regular head wave at 50 kn, the time loop's cushion pressure is the
   linear model's (which linearises the same subsystem), and the water volume it logs is
@@ -106,7 +106,9 @@ def test_the_interaction_moves_the_cushion_mode(ships):
     z_off, z_on = (-mode[k].real / abs(mode[k]) for k in ("off", "on"))
     print(f"\nses35 at 50 kn, cushion mode: {w_off:.3f} rad/s (zeta {z_off:.3f}) without the water's response, "
           f"{w_on:.3f} (zeta {z_on:.3f}) with it")
-    assert abs(w_on / w_off - 1) > 0.02 and abs(z_on - z_off) > 0.02
+    # at 50 kn the mode sits where the water's compliance is compliant and, in the body frame, gives
+    # energy (docs/model.md, "Effect on ses35"): lower and less damped, against Moulijn's direction
+    assert w_on < 0.97 * w_off and z_on < 0.7 * z_off
 
 
 def test_low_speed_is_refused_in_one_line(tmp_path):

@@ -7,6 +7,7 @@ condition), wave-energy conservation, and the state-space fit.
 """
 
 import numpy as np
+import scipy.integrate
 import pytest
 from scipy.special import sici
 
@@ -238,10 +239,11 @@ def test_state_space_fit_ses35():
     v_dense, _ = volume_transfer(dense, U_SES, -14.0, 14.0)
     err = np.max(np.abs(ss.response(dense) - v_dense)) / np.max(np.abs(v_dense))
     assert err <= 1.2 * max(ss.max_rel_error, 1e-4)
-    # Time domain: a unit pressure step settles at the DC value.
+    # Time domain: a unit pressure step, integrated, settles at the DC value.
     t_end = 20.0 / np.min(np.abs(ss.poles.real))
-    x_ss = np.linalg.solve(-ss.a, ss.b)
-    assert abs(ss.c @ x_ss - dc) < 1e-9 * abs(dc) and t_end > 0
+    step = scipy.integrate.solve_ivp(lambda t, x: ss.a @ x + ss.b, (0.0, t_end), np.zeros(ss.order),
+                                     rtol=1e-10, atol=1e-14 / max(abs(dc), 1e-30), method="LSODA")
+    assert abs(ss.c @ step.y[:, -1] - dc) < 1e-5 * abs(dc)
 
 
 def test_dataset_layout():

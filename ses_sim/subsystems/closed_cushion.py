@@ -12,8 +12,10 @@ No fan feeds the cushion. Air leaks only where the water inside falls below a wa
 bottom edge (a trough passing under the wall): along each outer wall, the gap under
 the edge is the wall's depth below the inner water level, ``(h − T) + z_wall − w``,
 with ``w`` the water surface at the lid panel next to the wall and ``z_wall`` the
-wall's vertical motion there; where it is positive, air leaves through it as through
-an orifice (``c_d``). Otherwise the air mass stays what it was at rest (docs/model.md,
+wall's vertical motion there. Where it is positive, air leaves through it as through
+an orifice (``c_d``) driven by the head of water the air has pushed below the edge,
+``ρ_w g · gap`` (the water outside stands at the edge at the inner surface's pressure
+less that head). Otherwise the air mass stays what it was at rest (docs/model.md,
 "Cushion modes").
 """
 
@@ -27,9 +29,9 @@ from ..plenum import air_density, excess_pressure, orifice_flow
 from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, kernel, row_dot
 from .generalized_body import dof_states, force_sum
 
-#: air density at the ambient pressure [kg/m³]: the air mass's scale only, as nothing leaks
+#: air density at the ambient pressure [kg/m³]
 RHO_AIR = 1.225
-#: the run stops when a cushion's volume falls below this share of its rest value
+#: the run stops when a cushion's volume, or its air mass, falls below this share of its rest value
 V_MIN_SHARE = 0.02
 #: discharge coefficient of the gap under a wall (a sharp edge)
 WALL_C_D = 0.61
@@ -48,26 +50,29 @@ def cushion_air(v_rest: float, P, offset: int, positions, air_mass: float, p_amb
 
 
 @kernel
-def wall_leakage(P, walls: int, n_edge: float, positions, c_d: float, pressure: float,
+def wall_leakage(P, walls: int, n_edge: float, positions, c_d: float, rho_g_water: float,
                  rho: float) -> tuple[float, float, float, float]:
     """Air leaking under the walls of one cushion.
 
     ``P[walls:]`` holds, for the ``n_edge`` wall elements, the gaps at rest, the matrix
     ``∂gap/∂q`` row by row and the elements' lengths (:func:`wall_gaps`): element i's
-    gap [m] is positive where the inner water is below the wall's edge. Returns the open
-    area [m²], the largest gap [m], the volume flow [m³/s] and the mass flow [kg/s] of
-    the air that leaves.
+    gap [m] is positive where the inner water is below the wall's edge, and passes air
+    as an orifice of that height driven by ``ρ_w g · gap``. Returns the open area [m²],
+    the largest gap [m], the volume flow [m³/s] and the mass flow [kg/s] of the air
+    that leaves (at the cushion's density ``rho``).
     """
     n = len(positions)
     m = int(n_edge)
     area = 0.0
+    q = 0.0
     widest = -np.inf
     for i in range(m):
         gap = P[walls + i] + row_dot(P, walls + m + i * n, positions)
         widest = max(widest, gap)
         if gap > 0.0:
-            area += gap * P[walls + m + m * n + i]
-    q = orifice_flow(c_d, area, max(pressure, 0.0), rho)
+            element = gap * P[walls + m + m * n + i]
+            area += element
+            q += orifice_flow(c_d, element, rho_g_water * gap, rho)
     return area, widest, q, rho * q
 
 
@@ -88,6 +93,8 @@ class ClosedCushion(Subsystem):
         barge's ambient pressure, rest pressure and polytropic exponent (attrs).
     cushion : str
         The cushion's name (a value of ``data.cushion``).
+    c_d : float
+        Discharge coefficient of the gaps under the walls.
     """
 
     def __init__(self, data: xr.Dataset, cushion: str, c_d: float = WALL_C_D) -> None:
@@ -99,9 +106,14 @@ class ClosedCushion(Subsystem):
         self.volume_change = data["air_volume_change"].sel(cushion=cushion).values.astype(float)
         self.v_rest = float(data["cushion_volume"].sel(cushion=cushion))
         self.p_ambient = float(data.attrs["barge_p_atm_pa"])
+        self.rho_g_water = float(data.attrs["barge_rho"]) * float(data.attrs["barge_g"])
         self.kappa = float(data.attrs["barge_kappa"])
         self.p_rest = float(data.attrs["barge_rho"]) * float(data.attrs["barge_g"]) * float(
             data.attrs["barge_inner_level_m"])
+
+    def gaps(self, positions: np.ndarray) -> np.ndarray:
+        """The gaps under the walls [m] at DOF positions ``positions`` (positive: open)."""
+        return self.gap_rest + self.gap_matrix @ positions
 
     def _signal(self, what: str) -> str:
         return f"{what}_{self.cushion}"
@@ -117,7 +129,8 @@ class ClosedCushion(Subsystem):
     def parameters(self):
         return {"v_rest": self.v_rest, "volume_change": self.volume_change, "p_ambient": self.p_ambient,
                 "rho_air": RHO_AIR, "kappa": self.kappa, "p_rest": self.p_rest,
-                "v_min": V_MIN_SHARE * self.v_rest, "c_d": self.c_d,
+                "v_min": V_MIN_SHARE * self.v_rest, "m_min": V_MIN_SHARE * self.rest_air_mass(),
+                "c_d": self.c_d, "rho_g_water": self.rho_g_water,
                 "n_edge": float(self.gap_rest.size),
                 "walls": np.concatenate([self.gap_rest, self.gap_matrix.ravel(), self.edge_length])}
 
@@ -130,11 +143,11 @@ class ClosedCushion(Subsystem):
         out = [Stage(cushion_air, ("p.v_rest", "P@volume_change", positions, self._signal("air_mass"),
                                    "p.p_ambient", "p.rho_air", "p.kappa", "p.p_rest"),
                      (self._signal("v"), self._signal("rho"), self._signal("p"), self._signal("dp"))),
-               Stage(wall_leakage, ("P@walls", "p.n_edge", positions, "p.c_d",
-                                    self._signal("p"), self._signal("rho")),
+               Stage(wall_leakage, ("P@walls", "p.n_edge", positions, "p.c_d", "p.rho_g_water",
+                                    self._signal("rho")),
                      (self._signal("leak_area"), self._signal("wall_gap"), self._signal("q_leak"),
                       self._signal("mdot_leak")))]
-        for k, (d, _) in enumerate(self._moving()):
+        for d, _ in self._moving():
             j = self.dofs.index(d)
             out.append(Stage(pressure_force, (self._signal("dp"), f"p.volume_change[{j}]"),
                              (f"f_air_{self.cushion}_{dof_states(d)[0]}",)))
@@ -160,7 +173,10 @@ class ClosedCushion(Subsystem):
 
     def limits(self):
         return (Limit(self._signal("v"), f"cushion {self.cushion} collapsed (its volume fell below "
-                      f"{100 * V_MIN_SHARE:g} % of rest): a smaller sea", min_param=f"{self.name}.v_min"),)
+                      f"{100 * V_MIN_SHARE:g} % of rest): a smaller sea", min_param=f"{self.name}.v_min"),
+                Limit(self._signal("air_mass"), f"cushion {self.cushion} emptied (its air mass fell below "
+                      f"{100 * V_MIN_SHARE:g} % of rest, leaking under the walls): a smaller sea",
+                      min_param=f"{self.name}.m_min"))
 
 
 def wall_gaps(data: xr.Dataset, cushion: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from ..hydro.acss_barge import barge_of
 from ..subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, WaveTerm, kernel, row_dot
 
 #: names and units of the rigid DOFs, by the BEM's DOF name
@@ -28,8 +29,6 @@ RIGID = {
     "Roll": ("roll", "rad", "roll_rate", "rad/s", "port side up positive"),
     "Pitch": ("pitch", "rad", "pitch_rate", "rad/s", "bow down positive"),
 }
-#: the run stops when a rigid motion leaves this range [m or rad]
-MAX_MOTION = {"Heave": 5.0, "Roll": 0.5, "Pitch": 0.5}
 
 
 def dof_states(dof: str) -> tuple[str, str]:
@@ -88,6 +87,9 @@ class GeneralizedBody(Subsystem):
         self.stiffness = data["hydrostatic_stiffness"].transpose(*dims).values
         self.kernel_at_zero = np.asarray(kernel_at_zero, dtype=float).reshape(n, n)
         self.dof_velocities = tuple(dof_states(d)[1] for d in self.dofs)
+        barge = barge_of(data)
+        self.max_motion = {"Heave": barge.draft_m, "Pitch": barge.draft_m / (barge.length_m / 2),
+                           "Roll": barge.draft_m / (barge.beam_m / 2)}
 
     @property
     def positions(self) -> tuple[str, ...]:
@@ -156,6 +158,9 @@ class GeneralizedBody(Subsystem):
         return {"modes": "water-surface modes inside the cushions"}
 
     def limits(self):
+        # the linear model's range: no motion alone may lift a wall's bottom to the waterline
+        # (heave by the draft, pitch and roll by the draft over the half length or beam)
         return tuple(Limit(RIGID[d][0], f"the {RIGID[d][0]} left the physical range (|{RIGID[d][0]}| > "
-                                        f"{MAX_MOTION[d]:g}): a smaller sea", max_abs=MAX_MOTION[d])
+                                        f"{self.max_motion[d]:.3g} {RIGID[d][1]}, where the walls would leave "
+                                        "the water): a smaller sea or start", max_abs=self.max_motion[d])
                      for d in self.dofs if d in RIGID)
