@@ -115,10 +115,13 @@ def report(res: dict) -> str:
         lines.append(f"| {c['n_modes']} | {c['n_dof']} | {c['n_states']} | {c['step_us']:.1f} | "
                      f"{c['step_no_memory_us']:.2f} | {c['lti_us']:.2f} | ×{c['ratio_lti']:.1f} | "
                      f"×{c['ratio_lti_no_memory']:.2f} | {c['ogilvie_added_mass']:.3f} |")
-    lines += ["", "The convolution's cost grows as the kernel lags times the square of the DOFs; the rest of the "
-              "right-hand side stays within a small factor of a dense LTI step of the same size. A state-space "
-              "fit of the coupled memory (as the ship's radiation has) would remove most of it, but the pair "
-              "fits of the lid modes did not reach the fit tolerance on this mesh (docs/model.md, Cushion modes).",
+    ratios = [c["ratio_lti_no_memory"] for c in res["steps"]]
+    lines += ["", "The convolution's cost grows as the kernel lags times the square of the DOFs. Without it the "
+              f"step costs ×{min(ratios):.1f}-{max(ratios):.1f} a dense LTI step of the same state count; most of "
+              "that is the check of the gaps under the walls, one row of the gap matrix (every DOF) per lid "
+              "panel along a wall at every stage. A state-space fit of the coupled memory (as the ship's "
+              "radiation has) would remove most of the rest, but the pair fits of the lid modes did not reach "
+              "the fit tolerance on this mesh (docs/model.md, Cushion modes).",
               "", "Free-decay natural frequencies [rad/s] against the number of lid modes (Table I: heave 5.00, "
               "pitch 4.33, roll 2.96), and against the 15-mode set:", "",
               "| lid modes | heave | pitch | roll |", "|---|---|---|---|"]
