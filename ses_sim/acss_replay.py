@@ -66,7 +66,7 @@ from .acss_config import acss_from_toml, load_acss
 from .errors import ConfigError, HydroDataError
 from .hydro.acss_barge import AcssBarge, barge_of
 from .mcap_log import read_log, read_metadata
-from .replay import OTHER, TIMELINE, _lofted, _named_recording, _plot_path, _scene_stride
+from .replay import OTHER, TIMELINE, _lofted, _named_recording, _plot_path, _scene_stride, scene_beside_panels
 
 __all__ = [
     "ACSS_PANEL_TITLES",
@@ -637,17 +637,7 @@ def acss_blueprint(panels: list[str] | None = None, titles: Mapping[str, str] | 
         eye_controls=rrb.EyeControls3D(position=(-3.2, 2.4, 1.3), look_target=(0.0, 0.0, -0.05),
                                        eye_up=(0.0, 0.0, 1.0)),
     )
-    left = [scene] + ([views.pop("motions")] if "motions" in views else [])
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(*left, row_shares=[3, 2][: len(left)]),
-            rrb.Grid(*views.values(), grid_columns=2),
-            column_shares=[1, 1],
-        ),
-        rrb.BlueprintPanel(state="collapsed"),
-        rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
-    )
+    return scene_beside_panels(scene, views, grid_columns=2)
 
 
 def _read(mcap_path: Path) -> tuple[xr.Dataset, dict[str, dict[str, str]], xr.Dataset]:

@@ -662,14 +662,14 @@ def _check_build_target(target: Path, source_path) -> None:
     from .config import is_builtin
     from .errors import ConfigError
 
-    if is_builtin(target):
-        raise ConfigError(f"--out: {target} is a data file shipped with the package: it is not rebuilt in place; "
-                          "give --out FILE.nc elsewhere (and point hydro.file of the vessel file at it)")
+    if is_builtin(target):  # a built-in vessel's own file, or a copy's pointing at it
+        raise ConfigError(f"--out: {target} is a data file shipped with the package and is not rebuilt in place: "
+                          "give --out FILE.nc elsewhere (and point hydro.file of a copy of the vessel file at it)")
     check_output("--out", target, "hydro file (NetCDF)", inputs=(source_path,))
 
 
 def _cmd_hydro(args) -> int:
-    from .config import is_builtin, load_vessel
+    from .config import load_vessel
     from .errors import ConfigError
     from .hull import build_hull_hydrodynamics
 
@@ -684,10 +684,6 @@ def _cmd_hydro(args) -> int:
             from .acss_config import load_acss
 
             vessel = load_acss(args.vessel)
-            if args.out is None and vessel.source_path is not None and is_builtin(vessel.source_path):
-                raise ConfigError(f"hydro build {args.vessel}: the built-in vessel's data file ships with the "
-                                  "package and is not rebuilt in place: give --out FILE.nc (and point hydro.file "
-                                  "of a copy of the vessel file at it)")
             target = args.out if args.out is not None else vessel.hydro_path()
             if target is None:
                 raise ConfigError(f"hydro build {args.vessel}: give --out FILE.nc, or hydro.file in the vessel file")
@@ -695,10 +691,6 @@ def _cmd_hydro(args) -> int:
             print(f"hydro data written: {build_acss_data(vessel, target)}")
             return 0
         vessel = load_vessel(args.vessel)
-        if args.out is None and vessel.source_path is not None and is_builtin(vessel.source_path):
-            raise ConfigError(f"hydro build {args.vessel}: the built-in vessel's hydro file ships with the package "
-                              "and is not rebuilt in place: give --out FILE.nc (and point hydro.file of a copy of "
-                              "the vessel file at it)")
         target = args.out if args.out is not None else vessel.hydro_path()
         if target is not None:  # checked before the minutes of BEM
             _check_build_target(Path(target), vessel.source_path)

@@ -537,11 +537,18 @@ def default_blueprint(subsystems: list[str] | None = None, titles: Mapping[str, 
         eye_controls=rrb.EyeControls3D(position=(-26.0, 2.5, 1.1), look_target=(0.0, -1.2, 0.45),
                                        eye_up=(0.0, 0.0, 1.0)),
     )
+    return scene_beside_panels(scene, views, grid_columns=3)
+
+
+def scene_beside_panels(scene: rrb.Spatial3DView, views: dict[str, rrb.TimeSeriesView],
+                        grid_columns: int) -> rrb.Blueprint:
+    """The 3-D scene with the ``motions`` view under it on the left, the other views in a grid on the right."""
+    views = dict(views)
     left = [scene] + ([views.pop("motions")] if "motions" in views else [])
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(*left, row_shares=[3, 2][: len(left)]),
-            rrb.Grid(*views.values(), grid_columns=3),
+            rrb.Grid(*views.values(), grid_columns=grid_columns),
             column_shares=[1, 1],
         ),
         rrb.BlueprintPanel(state="collapsed"),
