@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 
 import numpy as np
 import pytest
@@ -60,7 +61,10 @@ def test_run_writes_a_log_of_the_case_with_the_frequency_domain_motions(tmp_path
     vessel = load_acss("acss-barge")
     assert meta["vessel"]["kind"] == "acss" and meta["vessel"]["source_toml"] == vessel.source_text
     logged = acss_from_toml(meta["vessel"]["toml"])          # loads without the vessel file's folder
-    assert logged.structure() == vessel.structure() and logged.hydro_path() == vessel.hydro_path().resolve()
+    assert logged.structure() == vessel.structure() and logged.hydro_path().is_absolute()
+    # the same data file (the run's package may be installed elsewhere than the tests' source tree)
+    assert logged.hydro_path().read_bytes() == vessel.hydro_path().read_bytes()
+    assert meta["hydro"]["sha256"] == hashlib.sha256(vessel.hydro_path().read_bytes()).hexdigest()
     sea = sea_from_record(meta["sea"])
     assert sea.kind == "regular" and sea.amplitude[0] == pytest.approx(height / 2)
     assert sea.omega[0] == pytest.approx(omega)
