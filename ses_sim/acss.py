@@ -19,7 +19,7 @@ import json
 import logging
 import math
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Mapping
 
@@ -75,6 +75,7 @@ class AcssModel:
     kernel_half: np.ndarray
     ogilvie: xr.Dataset
     dt_s: float
+    _code: list = field(default_factory=list, repr=False, compare=False)
 
     @property
     def dofs(self) -> tuple[str, ...]:
@@ -82,8 +83,10 @@ class AcssModel:
 
     @property
     def code(self):
-        """The compiled generated module of the layout (``evaluate``, ``integrate_steps``)."""
-        return compile_layout(self.layout)
+        """The compiled generated module of the layout (``evaluate``, ``integrate_steps``), made on first use."""
+        if not self._code:
+            self._code.append(compile_layout(self.layout))
+        return self._code[0]
 
     def rest_state(self) -> np.ndarray:
         """Every DOF at rest, each cushion holding its rest air mass."""
@@ -91,6 +94,13 @@ class AcssModel:
         for sub in self.layout.subsystems:
             if isinstance(sub, ClosedCushion):
                 y[self.layout.state(f"air_mass_{sub.cushion}")] = sub.rest_air_mass()
+        return y
+
+    def initial_state(self, initial: Mapping[str, float] | None = None) -> np.ndarray:
+        """The rest state with some states set by name (``{"heave": 0.01}``)."""
+        y = self.rest_state()
+        for name, value in (initial or {}).items():
+            y[self.layout.state(name)] = value
         return y
 
 
@@ -165,9 +175,7 @@ def simulate_acss(model: AcssModel, duration_s: float, *, sea: WaveComponents | 
     layout, dt = model.layout, model.dt_s
     sea = calm() if sea is None else sea
     n_steps = int(round(duration_s / dt))
-    y = model.rest_state()
-    for name, value in (initial or {}).items():
-        y[layout.state(name)] = value
+    y = model.initial_state(initial)
     excitation = head_sea_excitation(model.data, sea) if sea.n_components else None
     waves = wave_table(sea, 0.0, dt, n_steps, layout.wave_terms, excitation, ramp_s).columns
     velocity = np.zeros((n_steps + 1, layout.n_dof))
@@ -375,10 +383,10 @@ def run_acss(vessel: AcssVessel, sea: WaveComponents, duration_s: float, dt_s: f
     """
     data, sha256 = read_acss_data(vessel) if data is None else data
     check_acss_sea(sea, data)
-    if dt_s > max_stable_dt(data):
+    dt_max = max_stable_dt(data)
+    if dt_s > dt_max:
         raise ConfigError(f"--dt: {dt_s:g} s is above what RK4 carries the barge's fastest mode with "
-                          f"({max_stable_dt(data):.3g} s: the deck against the inner water on the air spring): "
-                          "a smaller --dt")
+                          f"({dt_max:.3g} s: the deck against the inner water on the air spring): a smaller --dt")
     log_every = max(1, round(1.0 / (log_rate_hz * dt_s)))
     try:
         model = acss_model(data, dt_s, vessel.hydro.kernel_duration_s, c_d=vessel.walls.c_d)
@@ -388,10 +396,7 @@ def run_acss(vessel: AcssVessel, sea: WaveComponents, duration_s: float, dt_s: f
         LOG.warning("the coupled kernels rebuild the BEM added mass to %.2f of a pair's scale only (worst pair): "
                     "finer lid panels or fewer modes (ses-sim hydro inspect shows which)",
                     model.ogilvie.attrs["max_added_mass_error"])
-    y0 = model.rest_state()
-    for name, value in (initial or {}).items():
-        y0[model.layout.state(name)] = value
-    check_acss_start(model, y0)
+    check_acss_start(model, model.initial_state(initial))
     run = simulate_acss(model, duration_s, sea=sea, initial=initial, ramp_s=ramp_s, log_every=log_every)
     if log_path is not None:
         write_acss_log(log_path, model, run, metadata={
