@@ -663,8 +663,9 @@ def _check_build_target(target: Path, source_path) -> None:
     from .errors import ConfigError
 
     if is_builtin(target):  # a built-in vessel's own file, or a copy's pointing at it
-        raise ConfigError(f"--out: {target} is a data file shipped with the package and is not rebuilt in place: "
-                          "give --out FILE.nc elsewhere (and point hydro.file of a copy of the vessel file at it)")
+        raise ConfigError(f"--out: {target} is a built-in vessel's data file, shipped with the package, and is not "
+                          "rebuilt in place: give --out FILE.nc elsewhere (and point hydro.file of a copy of the "
+                          "vessel file at it)")
     check_output("--out", target, "hydro file (NetCDF)", inputs=(source_path,))
 
 
