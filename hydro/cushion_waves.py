@@ -221,6 +221,14 @@ def _half_line_roots(omega_nd: np.ndarray, froude: np.ndarray, s: int):
     return r_big, r_small, sides[0], sides[1]
 
 
+def _flat_inputs(omega_nd, froude) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    """Ω and F broadcast together, checked finite and ≥ 0, flattened; and their common shape."""
+    om, fr = np.broadcast_arrays(np.asarray(omega_nd, float), np.asarray(froude, float))
+    if np.any(om < 0) or np.any(fr < 0) or not (np.all(np.isfinite(om)) and np.all(np.isfinite(fr))):
+        raise ValueError("omega_nd and froude must be finite and ≥ 0")
+    return om.ravel(), fr.ravel(), om.shape
+
+
 def nondimensional_response(omega_nd, froude) -> tuple[np.ndarray, np.ndarray]:
     """h(Ω, F) and μ(Ω, F) of the module docstring.
 
@@ -239,10 +247,7 @@ def nondimensional_response(omega_nd, froude) -> tuple[np.ndarray, np.ndarray]:
         Its moment about the strip centre, in units of L²/(ρg). NaN where
         τ = ΩF is within ``TAU_SINGULAR_TOL`` of 1/4 (the 2-D response is infinite).
     """
-    om, fr = np.broadcast_arrays(np.asarray(omega_nd, float), np.asarray(froude, float))
-    if np.any(om < 0) or np.any(fr < 0) or not (np.all(np.isfinite(om)) and np.all(np.isfinite(fr))):
-        raise ValueError("omega_nd and froude must be finite and ≥ 0")
-    om, fr = om.ravel(), fr.ravel()
+    om, fr, shape = _flat_inputs(omega_nd, froude)
     h = np.zeros(om.shape, complex)
     mu = np.zeros(om.shape, complex)
     still = fr == 0
@@ -269,7 +274,6 @@ def nondimensional_response(omega_nd, froude) -> tuple[np.ndarray, np.ndarray]:
         mu_v[bad] = np.nan
         h[mv] = hv / (2 * np.pi)
         mu[mv] = mu_v / (2 * np.pi)
-    shape = np.broadcast(np.asarray(omega_nd), np.asarray(froude)).shape
     return h.reshape(shape), mu.reshape(shape)
 
 
@@ -302,11 +306,7 @@ def nondimensional_end_elevation(omega_nd, froude) -> tuple[np.ndarray, np.ndarr
     fwd, aft : complex ndarray
         ρg ζ̂(x_fwd)/p̂ and ρg ζ̂(x_aft)/p̂ (e^{+iωt}); NaN at τ = 1/4.
     """
-    om, fr = np.broadcast_arrays(np.asarray(omega_nd, float), np.asarray(froude, float))
-    if np.any(om < 0) or np.any(fr < 0) or not (np.all(np.isfinite(om)) and np.all(np.isfinite(fr))):
-        raise ValueError("omega_nd and froude must be finite and ≥ 0")
-    shape = om.shape
-    om, fr = om.ravel(), fr.ravel()
+    om, fr, shape = _flat_inputs(omega_nd, froude)
     fwd = np.zeros(om.shape, complex)
     aft = np.zeros(om.shape, complex)
     still = fr == 0
