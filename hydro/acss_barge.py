@@ -390,8 +390,9 @@ def _spline(ds: xr.Dataset, name: str):
     return CubicSpline(ds.omega.values, ds[name].values, axis=0)
 
 
-def _stiffness(ds: xr.Dataset) -> np.ndarray:
-    return ds.hydrostatic_stiffness.values + ds.air_stiffness.values
+def total_stiffness(ds: xr.Dataset) -> np.ndarray:
+    """``C_hs + C_air`` of a coupled dataset, (influenced, radiating) [N/m ...]."""
+    return (ds.hydrostatic_stiffness + ds.air_stiffness).transpose("influenced_dof", "radiating_dof").values
 
 
 def _added_mass_at(ds: xr.Dataset, spline, w: float) -> np.ndarray:
@@ -412,7 +413,7 @@ def _eig(ds: xr.Dataset, a: np.ndarray, j: int) -> tuple[float, float]:
     """
     m = ds.mass.values + a
     m = (m + m.T) / 2
-    c = _stiffness(ds)
+    c = total_stiffness(ds)
     c = (c + c.T) / 2
     lam, vec = scipy.linalg.eig(c, m)
     lam = lam.real
@@ -530,7 +531,7 @@ def response(ds: xr.Dataset, omega_rad_s: np.ndarray | None = None,
         raise ValueError(f"held DOFs {sorted(unknown)} are not in the dataset")
     free = np.array([d not in held for d in dofs])
     a, b, f = (_spline(ds, n)(omega) for n in ("added_mass", "radiation_damping", "excitation"))
-    m, c = ds.mass.values, _stiffness(ds)
+    m, c = ds.mass.values, total_stiffness(ds)
     z = -omega[:, None, None] ** 2 * (m + a) + 1j * omega[:, None, None] * b + c
     z = z[:, free][:, :, free]
     q = np.zeros(f.shape, dtype=complex)                            # (omega, direction, dof)

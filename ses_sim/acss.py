@@ -34,7 +34,7 @@ from .analysis.linear import frequency_response, linearise, memory_impedance
 from .assembly import Layout, compile_layout
 from .errors import ConfigError, HydroDataError
 from .hull import excitation_at
-from .hydro.acss_barge import HEAD_SEAS, barge_of, without_modes
+from .hydro.acss_barge import HEAD_SEAS, barge_of, total_stiffness, without_modes
 from .hydro.complex_values import split_complex
 from .hydro.dataset import read_hydro, write_hydro
 from .hydro.kernels import ogilvie_check, retardation_kernels
@@ -198,10 +198,8 @@ def static_deflection(data: xr.Dataset, dof: str, value: float) -> dict[str, flo
     Solves ``(C_hs + C_air) q = e_dof``: releasing a displacement of the DOF alone would
     also start the stiff air-spring mode of the piston against the deck.
     """
-    dims = ("influenced_dof", "radiating_dof")
-    stiffness = (data["hydrostatic_stiffness"] + data["air_stiffness"]).transpose(*dims).values
     dofs = [str(d) for d in data.radiating_dof.values]
-    q = np.linalg.solve(stiffness, np.eye(len(dofs))[dofs.index(dof)])
+    q = np.linalg.solve(total_stiffness(data), np.eye(len(dofs))[dofs.index(dof)])
     q *= value / q[dofs.index(dof)]
     return {dof_states(d)[0]: float(v) for d, v in zip(dofs, q)}
 
@@ -331,8 +329,7 @@ def max_stable_dt(data: xr.Dataset) -> float:
     """
     dims = ("influenced_dof", "radiating_dof")
     mass = (data["mass"] + data["added_mass_inf"]).transpose(*dims).values
-    stiffness = (data["hydrostatic_stiffness"] + data["air_stiffness"]).transpose(*dims).values
-    omega_max = float(np.sqrt(np.max(np.abs(scipy.linalg.eigvals(stiffness, mass)))))
+    omega_max = float(np.sqrt(np.max(np.abs(scipy.linalg.eigvals(total_stiffness(data), mass)))))
     return 2.5 / omega_max
 
 
