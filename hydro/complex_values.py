@@ -8,12 +8,15 @@ import xarray as xr
 
 def split_complex(ds: xr.Dataset) -> xr.Dataset:
     """Each complex variable as real and imaginary parts along a ``complex`` dim (``re``, ``im``)."""
-    out = ds.copy()
-    for name in list(out.data_vars):
-        da = out[name]
-        if np.iscomplexobj(da.values):
-            out[name] = xr.concat([da.real, da.imag], dim="complex").assign_attrs(da.attrs)
-    if any("complex" in out[n].dims for n in out.data_vars):
+    # one Dataset built at once: assigning the variables one by one re-aligns the whole set
+    # each time (0.7 s for an RAO set's 600 variables, against 2 ms)
+    variables = {}
+    for name in ds.data_vars:
+        var = ds.variables[name]
+        variables[name] = (xr.Variable(("complex", *var.dims), np.stack([var.values.real, var.values.imag]),
+                                       var.attrs) if np.iscomplexobj(var.values) else var)
+    out = xr.Dataset(variables, coords=ds.coords, attrs=ds.attrs)
+    if any("complex" in v.dims for v in variables.values()):
         out = out.assign_coords(complex=("complex", ["re", "im"]))
     return out
 
@@ -22,9 +25,13 @@ def merge_complex(ds: xr.Dataset) -> xr.Dataset:
     """The inverse of :func:`split_complex`."""
     if "complex" not in ds.dims:
         return ds
-    out = ds.copy()
-    for name in list(out.data_vars):
-        da = out[name]
-        if "complex" in da.dims:
-            out[name] = (da.sel(complex="re") + 1j * da.sel(complex="im")).assign_attrs(da.attrs)
-    return out.drop_vars("complex")
+    variables = {}
+    re, im = (list(ds.complex.values).index(part) for part in ("re", "im"))
+    for name in ds.data_vars:
+        var = ds.variables[name]
+        if "complex" in var.dims:
+            parts = var.transpose("complex", ...)
+            variables[name] = xr.Variable(parts.dims[1:], parts.values[re] + 1j * parts.values[im], var.attrs)
+        else:
+            variables[name] = var
+    return xr.Dataset(variables, coords=ds.drop_vars("complex").coords, attrs=ds.attrs)
