@@ -29,7 +29,7 @@ from threadpoolctl import threadpool_limits
 sys.path.insert(0, str(Path(__file__).parent))
 from common import machine_info, write_results  # noqa: E402
 
-from ses_sim.analysis.complex_values import merge_complex  # noqa: E402
+from ses_sim.hydro.complex_values import merge_complex  # noqa: E402
 from ses_sim.analysis.linear import linear_rao  # noqa: E402
 from ses_sim.analysis.rao import RaoOptions, default_frequencies, rao_set, wave_frequency_of  # noqa: E402
 from ses_sim.config import load_vessel, with_value  # noqa: E402
