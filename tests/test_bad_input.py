@@ -242,10 +242,70 @@ def test_an_older_log_is_replaced_only_by_a_complete_one(work):
         simulate(load_vessel("ses35"), waves.regular(0.3, 4.0), RunOptions(duration_s=30.0, progress=False),
                  log_path=work / log, on_block=failing_viewer)
     assert (work / log).read_bytes() == old  # ... leaves the older log as it was
-    assert not list(work.glob(".*partial"))
+    assert not list(work.glob("*partial*"))
     assert main(["run", "v.toml", "--duration", "2", "--quiet", "--out", log]) == 0  # a complete one replaces it
     assert (work / log).read_bytes() != old
-    assert not list(work.glob(".*partial"))
+    assert not list(work.glob("*partial*"))
+
+
+def test_a_run_failing_at_a_new_path_keeps_its_log_there(work):
+    """No older log: the log so far moves to the path asked for, readable, and no partial file is left."""
+    import warnings
+
+    from ses_sim import load_vessel, waves
+    from ses_sim.mcap_log import read_log
+    from ses_sim.run import RunOptions, simulate
+
+    blocks = []
+
+    def failing_viewer(time_s, rows):
+        blocks.append(time_s[-1])
+        if len(blocks) == 3:
+            raise RuntimeError("the viewer went away")
+
+    with pytest.raises(RuntimeError, match="viewer"):
+        simulate(load_vessel("ses35"), waves.regular(0.3, 4.0), RunOptions(duration_s=300.0, progress=False),
+                 log_path=work / "new.mcap", on_block=failing_viewer)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # not closed: read to its last complete chunk
+        ds = read_log(work / "new.mcap")
+    assert 0.0 < float(ds.time.values[-1]) <= blocks[-1] + 1e-9 and ds.heave.size == ds.time.size
+    assert not list(work.glob("*partial*"))
+
+
+def test_a_killed_run_leaves_its_log_so_far_beside_the_path(work):
+    """A process killed outright (SIGKILL) cannot rename: the path is untouched and the partial log reads back."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    import warnings
+
+    from ses_sim.mcap_log import read_log
+
+    old = _ok_log(work)
+    before = (work / old).read_bytes()
+    run = subprocess.Popen([sys.executable, "-m", "ses_sim", "run", "v.toml", "--duration", "3000", "--quiet",
+                            "--out", old], cwd=work, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 300.0
+        while time.monotonic() < deadline and run.poll() is None:
+            partial = list(work.glob(f"{old}.*.partial"))
+            if partial and partial[0].stat().st_size > 3 << 20:  # a few chunks written
+                break
+            time.sleep(0.2)
+        assert run.poll() is None, "the run ended before it was killed"
+        run.send_signal(signal.SIGKILL)
+        run.wait(timeout=60)
+    finally:
+        if run.poll() is None:
+            run.kill()
+    assert (work / old).read_bytes() == before  # the older log was never half-replaced
+    (partial,) = work.glob(f"{old}.{run.pid}.partial")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ds = read_log(partial)
+    assert float(ds.time.values[-1]) > 10.0 and ds.heave.size == ds.time.size
 
 
 def test_a_full_disk_is_one_line_and_keeps_the_log(tmp_path, capsys):

@@ -189,15 +189,17 @@ def test_unclosed_writer_reads_finished_chunks(tmp_path):
     v = rng.standard_normal((510, 4))  # 20 full chunks of 25 samples, 10 pending
     w = LogWriter(path, {"state": (NAMES, UNITS)}, META, chunk_size=2048)
     w.write("state", np.arange(510) * 0.01, v)
+    assert not path.exists()  # written beside the path until it ends
+    (partial,) = tmp_path.glob("killed.mcap.*.partial")
     with pytest.warns(RuntimeWarning, match="incomplete"):
-        ds = read_log(path)
+        ds = read_log(partial)
     n = ds.sizes["time"]
     assert n == 500
     assert np.array_equal(_values(ds), v[:n])
     assert json.loads(ds.attrs["vessel"]) == META["vessel"]
     w.close()
     w.close()  # idempotent
-    assert np.array_equal(_values(read_log(path)), v)
+    assert np.array_equal(_values(read_log(path)), v) and not partial.exists()
     with pytest.raises(ValueError, match="closed"):
         w.write("state", np.zeros(1), np.zeros((1, 4)))
 

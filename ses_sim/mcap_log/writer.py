@@ -61,7 +61,7 @@ class LogWriter:
     Parameters
     ----------
     path : str or os.PathLike
-        Output file; overwritten.
+        Output file; replaced when the log closes (written beside it until then).
     groups : dict of str to (sequence of str, sequence of str) or (..., ..., dict)
         Group name -> (channel names, channel units[, further channel metadata]).
         A group name is a letter then letters, digits or ``_``; it becomes topic
@@ -136,14 +136,14 @@ class LogWriter:
 
         self._chunk_size = chunk_size
         self._compressor = zstandard.ZstdCompressor(level=compression_level)
-        # A file already at the path (an older log) is replaced only when the new one is
-        # complete: until close() the log is written beside it. A new path is written
-        # directly, so that a run killed half-way leaves a readable log there.
+        # The log is written beside the path and renamed into place when it ends, so a
+        # file at the path is never half-replaced: an older log there is replaced only by
+        # a complete one. A process killed outright leaves NAME.PID.partial, readable up
+        # to its last complete chunk.
         self._path = os.fspath(path)
-        self._writing = self._path
-        if os.path.exists(self._path):
-            head, tail = os.path.split(self._path)
-            self._writing = os.path.join(head, f".{tail}.{os.getpid()}.partial")
+        self._replaces = os.path.exists(self._path)
+        head, tail = os.path.split(self._path)
+        self._writing = os.path.join(head, f"{tail}.{os.getpid()}.partial")
         self._file = open(self._writing, "wb")
         self._closed = False
         # Per group: channel id, record dtype, samples written so far.
@@ -411,21 +411,22 @@ class LogWriter:
             self._write_summary()
         finally:
             self._file.close()
-        if self._writing != self._path:
-            os.replace(self._writing, self._path)
+        os.replace(self._writing, self._path)
 
     def abort(self) -> None:
         """Stop writing after a failure: an older log at the path stays as it was.
 
-        The partial file beside it is removed; a log written directly (to a new path)
-        is closed and kept, readable up to its last complete chunk.
+        Without one, the log so far moves to the path, readable up to its last complete
+        chunk; beside an older log it is removed.
         """
         if self._closed:
             return
         self._closed = True
         self._file.close()
-        if self._writing != self._path:
+        if self._replaces:
             os.unlink(self._writing)
+        else:
+            os.replace(self._writing, self._path)
 
     def _write_summary(self) -> None:
         summary_start = self._file.tell()
