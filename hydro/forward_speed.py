@@ -85,6 +85,11 @@ from .kernels import (DEFAULT_TAIL_POWER, MAX_FINE_POINTS, check_time_grid, comp
 HEAVE, PITCH = "Heave", "Pitch"
 #: Tail exponent of A33⁰ - A33∞ above the last BEM frequency: -K33(0)/ω².
 ADDED_MASS_TAIL_POWER = 2.0
+#: Where :func:`apply_forward_speed` keeps each zero-speed radiation coefficient it
+#: corrected: the shared-states fit (ses_sim.hydro.state_space) realizes the zero-speed
+#: memory and adds the speed terms itself.
+ZERO_SPEED_NAMES = {"added_mass": "added_mass_zero_speed",
+                    "radiation_damping": "radiation_damping_zero_speed"}
 
 
 def _check_zero_speed(ds: xr.Dataset) -> None:
@@ -188,6 +193,8 @@ def apply_forward_speed(ds: xr.Dataset, speed_m_s: float,
           ``froude_krylov`` unchanged;
         - ``damping_inf`` B∞(U) and ``stiffness_inf`` C∞(U) (influenced_dof,
           radiating_dof); ``added_mass_inf`` is A∞(U) = A∞⁰;
+        - ``added_mass_zero_speed``, ``radiation_damping_zero_speed``: A⁰(ω) and
+          B⁰(ω) unchanged (:data:`ZERO_SPEED_NAMES`, :func:`zero_speed_radiation`);
         - attrs ``forward_speed`` [m/s], ``a33_zero_frequency`` (the A33(0) in
           C∞,55) and ``a33_lowest_bem`` (A33⁰ at the first BEM frequency) [kg].
     """
@@ -204,6 +211,9 @@ def apply_forward_speed(ds: xr.Dataset, speed_m_s: float,
     a33_zero = zero_frequency_heave_added_mass(ds, tail_power)
 
     out = ds.copy(deep=True)
+    for name, kept in ZERO_SPEED_NAMES.items():
+        out[kept] = ds[name].copy(deep=True).assign_attrs(
+            long_name=ds[name].attrs.get("long_name", name) + "; zero speed, before the STF terms")
     am = out["added_mass"]
     bd = out["radiation_damping"]
     hp = dict(influenced_dof=HEAVE, radiating_dof=PITCH)
@@ -250,6 +260,36 @@ def apply_forward_speed(ds: xr.Dataset, speed_m_s: float,
                     "(an approximation); radiation omega = encounter frequency, excitation omega = "
                     "wave frequency",
     )
+    return out
+
+
+def zero_speed_radiation(ds_u: xr.Dataset) -> xr.Dataset:
+    """The zero-speed radiation coefficients :func:`apply_forward_speed` made ``ds_u`` from.
+
+    Parameters
+    ----------
+    ds_u : xarray.Dataset
+        Output of :func:`apply_forward_speed`.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``added_mass`` A⁰(ω) [kg, kg m, kg m²], ``radiation_damping`` B⁰(ω)
+        [N s/m, ...] and ``added_mass_inf``, with the attrs of ``ds_u`` but
+        ``forward_speed``.
+
+    Raises
+    ------
+    ValueError
+        If ``ds_u`` does not keep them (not made by :func:`apply_forward_speed`).
+    """
+    missing = [kept for kept in ZERO_SPEED_NAMES.values() if kept not in ds_u]
+    if missing:
+        raise ValueError(f"speed-corrected hydro dataset has no {missing}: make it with "
+                         "apply_forward_speed from the zero-speed data")
+    out = xr.Dataset({name: ds_u[kept] for name, kept in ZERO_SPEED_NAMES.items()}
+                     | {"added_mass_inf": ds_u["added_mass_inf"]})
+    out.attrs = {k: v for k, v in ds_u.attrs.items() if k != "forward_speed"}
     return out
 
 

@@ -137,7 +137,7 @@ from scipy.optimize import nnls
 from scipy.signal import StateSpace, lsim
 
 from .dataset import MATRIX_DIMS
-from .forward_speed import HEAVE, PITCH, apply_forward_speed
+from .forward_speed import HEAVE, PITCH, ZERO_SPEED_NAMES, apply_forward_speed, zero_speed_radiation
 from .kernels import DEFAULT_EXTENSION_FACTOR, DEFAULT_TAIL_POWER, pair_scales, retardation_kernels
 
 #: Default dense grid of the passivity check [rad/s]: 2000 log-spaced points.
@@ -155,6 +155,10 @@ MIN_POLE_DAMPING = 1e-6
 #: Shares of the tolerance the Heave-Heave fit may spend on the speed terms it
 #: carries, tried in turn until the pitch pairs also fit (forward speed).
 SPEED_BUDGETS = (1.0, 0.7, 0.5)
+#: Variables of a hydro dataset the fit reads (with its attrs): what the fit cache
+#: of ses_sim.hull keys on.
+FIT_VARIABLES = ("omega", "added_mass", "radiation_damping", "added_mass_inf", "damping_inf",
+                 "stiffness_inf", *ZERO_SPEED_NAMES.values())
 #: Pole relocation iterations of vector fitting. Exact rational data settles in a
 #: few; approximate BEM data keeps wandering at round-off level, so this caps the cost.
 VF_ITERATIONS = 30
@@ -732,9 +736,9 @@ def fit_radiation(ds: xr.Dataset, dofs: Sequence[str] = ("Heave", "Pitch"), tole
         influenced_dof, radiating_dof) and ``added_mass_inf``. Data from
         :func:`ses_sim.hydro.forward_speed.apply_forward_speed` (attrs
         ``forward_speed`` ≠ 0 and ``a33_zero_frequency``) are fitted as
-        :func:`fit_radiation_at_speed` does, from the zero-speed data the STF
-        terms are undone to (unless ``share_speed_states`` is False or
-        ``b_inf``/``c_inf`` are given, or ``method="era"``).
+        :func:`fit_radiation_at_speed` does, from the zero-speed coefficients
+        they keep (unless ``share_speed_states`` is False or ``b_inf``/``c_inf``
+        are given, or ``method="era"``).
     dofs : sequence of str, optional
         DOFs, in the order of the velocity and force vectors.
     tolerance : float, optional
@@ -789,7 +793,7 @@ def fit_radiation(ds: xr.Dataset, dofs: Sequence[str] = ("Heave", "Pitch"), tole
     speed = float(ds.attrs.get("forward_speed", 0.0))
     if (share_speed_states and speed != 0.0 and method == "fdi" and b_inf is None
             and c_inf is None and "a33_zero_frequency" in ds.attrs):
-        return _fit_speed(_zero_speed_from_stf(ds), ds, speed, float(ds.attrs["a33_zero_frequency"]),
+        return _fit_speed(zero_speed_radiation(ds), ds, speed, float(ds.attrs["a33_zero_frequency"]),
                           dofs, tolerance, max_order, omega_fit, omega_passivity, tail_power,
                           extension_factor, start)
     b_inf_m = _as_matrix(ds.get("damping_inf") if b_inf is None else b_inf, dofs)
@@ -924,27 +928,6 @@ def _stf_radiation(ds: xr.Dataset, u: float, tail_power: float) -> xr.Dataset:
     else:
         base = base.assign(excitation=ds["excitation"], froude_krylov=ds["froude_krylov"])
     return apply_forward_speed(base, u, tail_power)
-
-
-def _zero_speed_from_stf(ds_u: xr.Dataset) -> xr.Dataset:
-    """Undo the STF radiation terms of :func:`apply_forward_speed` (A33, B33 are unchanged)."""
-    u = float(ds_u.attrs["forward_speed"])
-    w2 = np.asarray(ds_u.omega.values, dtype=float) ** 2
-    a33 = ds_u["added_mass"].sel(influenced_dof=HEAVE, radiating_dof=HEAVE).values
-    b33 = ds_u["radiation_damping"].sel(influenced_dof=HEAVE, radiating_dof=HEAVE).values
-    out = ds_u[["added_mass", "radiation_damping", "added_mass_inf"]].copy(deep=True)
-    out.attrs = {k: v for k, v in ds_u.attrs.items() if k != "forward_speed"}
-    am, bd = out["added_mass"], out["radiation_damping"]
-    hp = dict(influenced_dof=HEAVE, radiating_dof=PITCH)
-    ph = dict(influenced_dof=PITCH, radiating_dof=HEAVE)
-    pp = dict(influenced_dof=PITCH, radiating_dof=PITCH)
-    am.loc[hp] = am.loc[hp].values + u * b33 / w2
-    am.loc[ph] = am.loc[ph].values - u * b33 / w2
-    am.loc[pp] = am.loc[pp].values - u**2 * a33 / w2
-    bd.loc[hp] = bd.loc[hp].values - u * a33
-    bd.loc[ph] = bd.loc[ph].values + u * a33
-    bd.loc[pp] = bd.loc[pp].values - u**2 * b33 / w2
-    return out
 
 
 def speed_terms(a: np.ndarray, b: np.ndarray, c: np.ndarray,

@@ -258,13 +258,16 @@ def cached_fit(data: xr.Dataset, tolerance: float) -> np.ndarray:
     """:func:`radiation_system_matrix`, fitted once per data, tolerance and fitting code.
 
     Kept in this process and on disk (``fits/`` of :func:`ses_sim.assembly.cache_dir`),
-    keyed by a hash of the (speed-corrected) coefficients the fit reads, the
-    tolerance and the sources of the fitting modules, so that the cases of a study
-    that differ in the sea (or in anything else the fit does not see) pay no fit,
+    keyed by a hash of the coefficients the fit reads (speed-corrected and zero-speed,
+    :data:`ses_sim.hydro.state_space.FIT_VARIABLES`), the tolerance and the sources of
+    the fitting modules, so that the cases of a study that differ in the sea (or in
+    anything else the fit does not see) pay no fit,
     while changed data or a changed fitter is fitted afresh. Each caller gets a copy.
     """
+    from .hydro.state_space import FIT_VARIABLES
+
     h = hashlib.sha256(repr((float(tolerance), FIT_MAX_ORDER)).encode())
-    for name in ("omega", "added_mass", "radiation_damping", "added_mass_inf", "damping_inf", "stiffness_inf"):
+    for name in FIT_VARIABLES:
         if name in data.variables:
             h.update(name.encode())
             h.update(np.ascontiguousarray(data[name].values).tobytes())
@@ -302,7 +305,8 @@ def _module_source(relative: str) -> bytes:
 def speed_corrected(hydro: HullHydrodynamics, speed_m_s: float) -> xr.Dataset:
     """The hull data at forward speed: A(ω_e; U), B(ω_e; U), B∞(U), C∞(U) and X(ω; U) (STF terms).
 
-    The zero-speed data themselves at ``speed_m_s == 0``
+    Beside them the zero-speed A⁰, B⁰ they were made from, which the state-space fit
+    realizes (:func:`cached_fit`). The zero-speed data themselves at ``speed_m_s == 0``
     (:func:`ses_sim.hydro.forward_speed.apply_forward_speed`); made once per file and speed
     in a process, each caller gets a copy.
     """

@@ -9,7 +9,8 @@ import xarray as xr
 from scipy.integrate import cumulative_trapezoid
 
 from ses_sim.hydro.dataset import load_hydro, validate_hydro
-from ses_sim.hydro.forward_speed import apply_forward_speed, forward_speed_kernels, ogilvie_check_speed
+from ses_sim.hydro.forward_speed import (apply_forward_speed, forward_speed_kernels, ogilvie_check_speed,
+                                        zero_speed_radiation)
 from ses_sim.hydro.kernels import encounter_frequency, retardation_kernels
 
 U = 50 * 1852 / 3600  # 50 kn [m/s]
@@ -95,6 +96,16 @@ def test_pitch_excitation_speed_term_phase(ds0, ds_u):
     np.testing.assert_array_equal(ds_u.excitation.sel(influenced_dof="Heave"),
                                   ds0.excitation.sel(influenced_dof="Heave"))
     np.testing.assert_allclose(ds_u.omega_encounter, omega_e)
+
+
+def test_keeps_the_zero_speed_radiation_it_was_made_from(ds0, ds_u):
+    # The state-space fit realizes these and adds the speed terms itself: exact, not undone.
+    z = zero_speed_radiation(ds_u)
+    for name in ("added_mass", "radiation_damping", "added_mass_inf"):
+        np.testing.assert_array_equal(z[name].values, ds0[name].values)
+    assert "forward_speed" not in z.attrs
+    with pytest.raises(ValueError, match="apply_forward_speed"):
+        zero_speed_radiation(ds_u.drop_vars("added_mass_zero_speed"))
 
 
 def test_rejects_data_already_at_speed(ds_u):

@@ -380,12 +380,11 @@ def test_ses35_at_50_kn_stable_passive_and_within_tolerance(ses35_hydro, ses35_s
 
 
 def test_fit_radiation_detects_stf_data(ses35_stf, ses35_speed_fit):
-    # fit_radiation on apply_forward_speed output undoes the STF terms and takes the same path.
+    # fit_radiation on apply_forward_speed output fits the zero-speed coefficients it keeps: the same path.
     ss = fit_radiation(ses35_stf, tolerance=0.01)
     assert ss.orders == ses35_speed_fit.orders and ss.passivity.passive
-    k_ref = frequency_response(ses35_speed_fit, DENSE).values
-    np.testing.assert_allclose(frequency_response(ss, DENSE).values, k_ref, rtol=0,
-                               atol=1e-6 * np.abs(k_ref).max())
+    for got, ref in zip(ss.block(), ses35_speed_fit.block()):
+        np.testing.assert_array_equal(got, ref)
     with pytest.raises(ValueError, match="zero-speed data"):
         fit_radiation_at_speed(ses35_stf, U_50KN)
 
