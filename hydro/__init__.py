@@ -13,7 +13,9 @@ Modules, one concept each (docs/model.md, Subsystems):
 * :mod:`ses_sim.hydro.bem` — the Capytaine runner; :mod:`ses_sim.hydro.cache` — its result cache;
 * :mod:`ses_sim.hydro.kernels` — retardation kernels and the Ogilvie checks;
 * :mod:`ses_sim.hydro.forward_speed` — Salvesen–Tuck–Faltinsen speed terms, A∞/B∞/C∞ split;
-* :mod:`ses_sim.hydro.state_space` — state-space realisations of the radiation memory;
+* :mod:`ses_sim.hydro.state_space` — state-space realisations of the radiation memory, fitted by
+  :mod:`ses_sim.hydro.vector_fitting` (vector fitting, ERA) and checked by
+  :mod:`ses_sim.hydro.passivity`;
 * :mod:`ses_sim.hydro.quality` — kernel quality report, irregular-frequency detection;
 * :mod:`ses_sim.hydro.plots` — the inspection figure.
 

@@ -99,8 +99,7 @@ import xarray as xr
 from scipy.special import exp1, sici
 
 from .complex_values import split_complex
-from .state_space import (_basis, _constrained_lstsq, _realize, _stabilize, _upper_poles,
-                          _weighted_rows)
+from .vector_fitting import basis, constrained_lstsq, realize, stabilize, upper_poles, weighted_rows
 
 log = logging.getLogger(__name__)
 
@@ -559,7 +558,7 @@ def _vf_poles(s: np.ndarray, y: np.ndarray, order: int, weight: np.ndarray) -> n
     """Vector fitting (Gustavsen & Semlyen 1999) pole relocation for a strictly proper fit.
 
     Starting poles: lightly damped pairs spread over the band (plus one real pole
-    for odd orders), as in :mod:`ses_sim.hydro.state_space`.
+    for odd orders), as in :func:`ses_sim.hydro.vector_fitting.vector_fit`.
     """
     w = np.abs(s[s != 0])
     beta = np.linspace(w.min(), w.max(), order // 2 + 2)[1:-1]
@@ -568,13 +567,13 @@ def _vf_poles(s: np.ndarray, y: np.ndarray, order: int, weight: np.ndarray) -> n
         poles.append(complex(-w.max() / 2, 0.0))
     poles = np.array(poles, dtype=complex)
     for _ in range(VF_ITERATIONS):
-        phi = _basis(s, poles)
+        phi = basis(s, poles)
         n = phi.shape[1]
         # σ(s) y ≈ Σ c φ, σ = 1 + Σ c̃ φ (Sanathanan–Koerner linearisation).
-        r, rhs = _weighted_rows(np.hstack([phi, -y[:, None] * phi]), y, weight, weight)
+        r, rhs = weighted_rows(np.hstack([phi, -y[:, None] * phi]), y, weight, weight)
         x = np.linalg.lstsq(r, rhs, rcond=None)[0]
-        a, b = _realize(poles)
-        new = _upper_poles(_stabilize(np.linalg.eigvals(a - np.outer(b, x[n:]))))
+        a, b = realize(poles)
+        new = upper_poles(stabilize(np.linalg.eigvals(a - np.outer(b, x[n:]))))
         done = new.size == poles.size and np.allclose(np.sort_complex(new), np.sort_complex(poles),
                                                       rtol=1e-9, atol=0)
         poles = new
@@ -612,8 +611,8 @@ def fit_state_space(omega_rad_s, response, dc_value: float, *, order: int | None
     Notes
     -----
     Vector fitting with the partial-fraction basis, realisation and constrained
-    least squares of :mod:`ses_sim.hydro.state_space` (its radiation fit imposes
-    K(0) = 0, this one K(0) = ``dc_value``, so its ``_vector_fit`` is not reused
+    least squares of :mod:`ses_sim.hydro.vector_fitting` (its radiation fit imposes
+    K(0) = 0, this one K(0) = ``dc_value``, so its ``vector_fit`` is not reused
     as is). Rational functions suit the response at speed (for ``ses35`` at 50 kn
     over 1–20 rad/s, 10 states fit it to 2 %, 16 to 1e-5); at low speed the response carries
     the chirp e^{−iω²L/g} of the waves from the two strip ends, which needs many
@@ -641,10 +640,10 @@ def fit_state_space(omega_rad_s, response, dc_value: float, *, order: int | None
     best = None
     for n in orders:
         poles = _vf_poles(s_vf, y_vf, n, w_vf)
-        phi = _basis(s, poles)
-        r, rhs = _weighted_rows(phi, yn, weight, weight)
-        g0 = _basis(np.array([0j]), poles)[0].real[None, :]
-        coef = _constrained_lstsq(r, rhs, g0, None, np.array([dcn]))
+        phi = basis(s, poles)
+        r, rhs = weighted_rows(phi, yn, weight, weight)
+        g0 = basis(np.array([0j]), poles)[0].real[None, :]
+        coef = constrained_lstsq(r, rhs, g0, None, np.array([dcn]))
         fit = phi @ coef
         err = np.abs(fit - yn)
         cand = (float(np.max(err)), float(np.sqrt(np.mean(err**2))), poles, coef)
@@ -654,7 +653,7 @@ def fit_state_space(omega_rad_s, response, dc_value: float, *, order: int | None
             best = cand
             break
     max_err, rms_err, poles, coef = best
-    a, b = _realize(poles)
+    a, b = realize(poles)
     ss = PatchStateSpace(a=a, b=b, c=coef * scale, d=0.0, dc_value=float(dc_value),
                          omega_fit=w.copy(), max_rel_error=max_err, rms_rel_error=rms_err)
     if max_err > tolerance:

@@ -264,7 +264,7 @@ def cached_fit(data: xr.Dataset, tolerance: float) -> np.ndarray:
     anything else the fit does not see) pay no fit,
     while changed data or a changed fitter is fitted afresh. Each caller gets a copy.
     """
-    from .hydro.state_space import FIT_VARIABLES
+    from .hydro.state_space import FIT_MODULES, FIT_VARIABLES
 
     h = hashlib.sha256(repr((float(tolerance), FIT_MAX_ORDER)).encode())
     for name in FIT_VARIABLES:
@@ -272,7 +272,7 @@ def cached_fit(data: xr.Dataset, tolerance: float) -> np.ndarray:
             h.update(name.encode())
             h.update(np.ascontiguousarray(data[name].values).tobytes())
     h.update(repr(sorted((k, str(v)) for k, v in data.attrs.items())).encode())
-    for module in ("state_space", "forward_speed", "kernels", "dataset"):
+    for module in FIT_MODULES:
         h.update(_module_source(f".hydro.{module}"))
     key = h.hexdigest()[:24]
     if key in _FITS:

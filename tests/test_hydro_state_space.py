@@ -9,9 +9,10 @@ import xarray as xr
 from ses_sim.hydro.dataset import load_hydro
 from ses_sim.hydro.forward_speed import apply_forward_speed, forward_speed_kernels
 from ses_sim.hydro.kernels import pair_scales, retardation_kernels
-from ses_sim.hydro.state_space import (PairRealization, RadiationStateSpace, SharedStates, _basis, _realize,
-                               _upper_poles, _vector_fit, added_mass_damping, fit_radiation, fit_radiation_at_speed,
-                               frequency_response, is_passive, simulate_response, speed_terms)
+from ses_sim.hydro.state_space import (PairRealization, RadiationStateSpace, SharedStates, added_mass_damping,
+                                       fit_radiation, fit_radiation_at_speed, frequency_response, is_passive,
+                                       simulate_response, speed_terms)
+from ses_sim.hydro.vector_fitting import basis, realize, upper_poles, vector_fit
 
 DOFS = ["Heave", "Pitch"]
 DIMS = ("omega", "influenced_dof", "radiating_dof")
@@ -225,7 +226,7 @@ def test_unstable_input_is_stabilised_or_refused():
     s = 1j * OMEGA
     k = unstable(s)
     # Vector fitting reflects the poles instead of returning the exact unstable fit ...
-    poles, _ = _vector_fit(OMEGA, k / 5e4, np.ones(OMEGA.size), np.ones(OMEGA.size), 2, None)
+    poles, _ = vector_fit(OMEGA, k / 5e4, np.ones(OMEGA.size), np.ones(OMEGA.size), 2, None)
     np.testing.assert_allclose(poles, [complex(z * w0, w0 * np.sqrt(1 - z * z))], atol=1e-6)
     # ... whose response cannot match, so the fit is refused, naming the pair.
     ds = synthetic_dataset(lambda s: modal_k(s, unstable), OMEGA, A_INF)
@@ -309,12 +310,12 @@ def broadband_velocity(t: np.ndarray) -> np.ndarray:
 def test_speed_terms_realize_the_stf_transforms_exactly():
     # K33⁰ rational with K(0) = 0: the extra pitch column/row give exactly
     # U K33/s, −U K33/s and −U² (K33 − s K33′(0))/s² in the other three pairs.
-    poles = _upper_poles(true_poles(HEAVE_MODES))
-    a, b = _realize(poles)
+    poles = upper_poles(true_poles(HEAVE_MODES))
+    a, b = realize(poles)
     s = 1j * np.geomspace(0.01, 50.0, 400)
     k33 = modal_memory(s, HEAVE_MODES)
-    # Residues of Σ α s/(s² + 2ζω₀s + ω₀²) in the basis of _realize, by least squares on exact data.
-    phi = _basis(s, poles)
+    # Residues of Σ α s/(s² + 2ζω₀s + ω₀²) in the basis of realize, by least squares on exact data.
+    phi = basis(s, poles)
     coef = np.linalg.lstsq(np.vstack([phi.real, phi.imag]), np.concatenate([k33.real, k33.imag]),
                            rcond=None)[0]
     k_prime0 = sum(al / w0**2 for al, _, w0 in HEAVE_MODES)  # d/ds α s/(...) at 0
