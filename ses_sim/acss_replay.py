@@ -66,7 +66,8 @@ from .acss_config import acss_from_toml, load_acss
 from .errors import ConfigError, HydroDataError
 from .hydro.acss_barge import AcssBarge, barge_of
 from .mcap_log import read_log, read_metadata
-from .replay import OTHER, TIMELINE, _lofted, _named_recording, _plot_path, _scene_stride, scene_beside_panels
+from .replay_scene import lofted
+from .replay_send import OTHER, TIMELINE, named_recording, plot_path, scene_beside_panels, scene_stride
 
 __all__ = [
     "ACSS_PANEL_TITLES",
@@ -280,7 +281,7 @@ class AcssScene:
         walls = {}
         for name, (x0, x1, y0, y1) in zip(_WALL_NAMES, barge.wall_plans()):
             half = np.full((2, 2), 0.5 * (y1 - y0))
-            walls[name] = _lofted(np.array([x0, x1]), np.array([-barge.draft_m, z_top]), half, 0.5 * (y0 + y1))
+            walls[name] = lofted(np.array([x0, x1]), np.array([-barge.draft_m, z_top]), half, 0.5 * (y0 + y1))
         cushions = [str(c) for c in data.cushion.values] if "cushion" in data.dims else list(barge.cushion_names)
         plans = barge.cushion_plans()
         if "mode" in data.dims and "lid_x" in data:
@@ -531,7 +532,7 @@ def _send_static(rec: rr.RecordingStream, scene: AcssScene, channels: list[tuple
     rec.log("world/water", rr.Mesh3D.from_fields(triangle_indices=scene.water_triangles, albedo_factor=_WATER_RGBA),
             static=True)
     for name, units, panel in channels:
-        rec.log(_plot_path(name, panel), rr.SeriesLines(names=_label(name, units)), static=True)
+        rec.log(plot_path(name, panel), rr.SeriesLines(names=_label(name, units)), static=True)
 
 
 def build_acss_recording(ds: xr.Dataset, meta: Mapping[str, Mapping[str, str]] | None, data: xr.Dataset | None,
@@ -581,10 +582,10 @@ def build_acss_recording(ds: xr.Dataset, meta: Mapping[str, Mapping[str, str]] |
 
     time = rr.TimeColumn(TIMELINE, duration=t_s)
     for name, panel in panels.items():
-        recording.send_columns(_plot_path(name, panel), indexes=[time],
+        recording.send_columns(plot_path(name, panel), indexes=[time],
                                columns=rr.Scalars.columns(scalars=np.asarray(ds[name].values, dtype=np.float64)))
 
-    k = slice(None, None, _scene_stride(t_s.size, max_scene_frames))
+    k = slice(None, None, scene_stride(t_s.size, max_scene_frames))
     t = t_s[k]
     n = t.size
     scene_time = rr.TimeColumn(TIMELINE, duration=t)
@@ -674,7 +675,7 @@ def acss_replay_to_rrd(mcap_path: str | os.PathLike, rrd_path: str | os.PathLike
     """
     mcap_path, rrd_path = Path(mcap_path), Path(rrd_path)
     ds, meta, data = _read(mcap_path)
-    rec = _named_recording(mcap_path.stem)
+    rec = named_recording(mcap_path.stem)
     rec.save(rrd_path, default_blueprint=acss_blueprint(_acss_panels(_channels(ds))))
     build_acss_recording(ds, meta, data, rec, max_scene_frames)
     rec.flush()
@@ -709,7 +710,7 @@ def acss_replay(mcap_path: str | os.PathLike, mode: Literal["spawn", "save", "se
     if mode not in ("spawn", "serve"):
         raise ValueError(f"mode must be 'spawn', 'save' or 'serve', got {mode!r}")
     ds, meta, data = _read(mcap_path)
-    rec = _named_recording(mcap_path.stem)
+    rec = named_recording(mcap_path.stem)
     blueprint = acss_blueprint(_acss_panels(_channels(ds)))
     if mode == "spawn":
         rec.spawn(default_blueprint=blueprint)

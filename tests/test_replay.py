@@ -16,7 +16,7 @@ import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
 
-from ses_sim import replay, waves
+from ses_sim import replay, replay_scene, waves
 from ses_sim.log_channels import PANEL_TITLES, SCALARS, SEAL_SHAPE, SEAL_SHAPE_NAMES, SealGeometry
 from ses_sim.config import load_vessel
 from ses_sim.equilibrium import solve_equilibrium
@@ -164,7 +164,7 @@ def test_bow_gap_segment_has_the_logged_length(rrd, run_log):
 
 
 def test_meshes_are_at_the_equilibrium_pose(vessel):
-    geometry = replay.SceneGeometry.from_vessel(vessel, heave_eq_m=0.1, trim_eq_rad=0.01)
+    geometry = replay_scene.SceneGeometry.from_vessel(vessel, heave_eq_m=0.1, trim_eq_rad=0.01)
     vertices = geometry.meshes["demihull_port"][0]
     h, c = vessel.hull, vessel.cushion
     # y to port: the port hull lies at positive y, between the two hull sides.
@@ -190,10 +190,10 @@ def _enclosed_volume(vertices, triangles):
 
 def test_a_box_hull_is_drawn_as_its_box(vessel, run_log, rrd):
     """ses35: each side hull and the wet deck are the 6-quad box they have always been, and logged as such."""
-    geometry = replay.SceneGeometry.from_vessel(vessel)
+    geometry = replay_scene.SceneGeometry.from_vessel(vessel)
     h, c = vessel.hull, vessel.cushion
     x = (h.x_aft_m, h.x_aft_m + h.length_m)
-    z_top = c.wet_deck_height_m + replay.DECK_THICKNESS_M
+    z_top = c.wet_deck_height_m + replay_scene.DECK_THICKNESS_M
     inner = 0.5 * (h.spacing_m - h.beam_m)
     boxes = {"demihull_port": (x, (inner, inner + h.beam_m), (-h.draft_m, z_top)),
              "demihull_starboard": (x, (-inner - h.beam_m, -inner), (-h.draft_m, z_top)),
@@ -213,7 +213,7 @@ def test_a_box_hull_is_drawn_as_its_box(vessel, run_log, rrd):
     eq = json.loads(read_log(run_log[0], groups=[SCALARS]).attrs["equilibrium"])
     heave, trim = float(eq["heave_m"]), float(eq["trim_rad"])
     assert heave != 0.0
-    posed = replay.SceneGeometry.from_vessel(vessel, heave, trim)
+    posed = replay_scene.SceneGeometry.from_vessel(vessel, heave, trim)
     logged = np.array(_static(rrd, "/world/hull/demihull_port", "Mesh3D:vertex_positions"))
     np.testing.assert_allclose(logged, posed.meshes["demihull_port"][0], atol=1e-5)
 
@@ -223,9 +223,9 @@ def test_a_wigley_hull_is_drawn_in_its_own_shape():
     wigley = load_vessel("ses35w")
     h, c = wigley.hull, wigley.cushion
     table = section_table(wigley)
-    geometry = replay.SceneGeometry.from_vessel(wigley)
+    geometry = replay_scene.SceneGeometry.from_vessel(wigley)
     x_mid, x_fwd = h.x_aft_m + 0.5 * h.length_m, h.x_aft_m + h.length_m
-    z_top = c.wet_deck_height_m + replay.DECK_THICKNESS_M
+    z_top = c.wet_deck_height_m + replay_scene.DECK_THICKNESS_M
     for name, side in (("demihull_port", 1.0), ("demihull_starboard", -1.0)):
         vertices, normals, triangles, _ = geometry.meshes[name]
         x, z = vertices[:, 0], vertices[:, 2]
@@ -342,20 +342,21 @@ def _stations(strips, n_stations):
 
 def test_seal_strips_are_the_seal_points_at_the_equilibrium_pose(vessel):
     heave_eq, trim_eq = 0.1, 0.01
-    geometry = replay.SceneGeometry.from_vessel(vessel, heave_eq_m=heave_eq, trim_eq_rad=trim_eq)
+    geometry = replay_scene.SceneGeometry.from_vessel(vessel, heave_eq_m=heave_eq, trim_eq_rad=trim_eq)
     immersion, contact = np.array([0.0, 0.2]), np.array([0.0, 1.5])
     fingers, bag = geometry.seal_strips(immersion, contact)
     p = SealGeometry.from_vessel(vessel).points(immersion, contact).reshape(2, 7, 2)
     half = 0.5 * vessel.cushion.beam_m
-    for strips, n, xz in ((fingers, replay.FINGER_STATIONS, p[:, :3]), (bag, replay.BAG_STATIONS, p[:, 3:])):
+    for strips, n, xz in ((fingers, replay_scene.FINGER_STATIONS, p[:, :3]),
+                          (bag, replay_scene.BAG_STATIONS, p[:, 3:])):
         ys = np.linspace(-half, half, n)
         st = _stations(strips, n)
         assert st.shape == (2, n, xz.shape[1], 3)
         for i, y in enumerate(ys):
             np.testing.assert_allclose(st[:, i], _posed(xz, y, heave_eq, trim_eq), atol=1e-12)
     # At rest the centre finger's tip and the centre bag's lower edge are the gap tops.
-    np.testing.assert_allclose(_stations(fingers, replay.FINGER_STATIONS)[0, 4, 2], geometry.bow_edge)
-    np.testing.assert_allclose(_stations(bag, replay.BAG_STATIONS)[0, 1, 1], geometry.stern_edge)
+    np.testing.assert_allclose(_stations(fingers, replay_scene.FINGER_STATIONS)[0, 4, 2], geometry.bow_edge)
+    np.testing.assert_allclose(_stations(bag, replay_scene.BAG_STATIONS)[0, 1, 1], geometry.stern_edge)
 
 
 def test_seal_outlines_are_the_logged_seal_shape(rrd, run_log, vessel):
@@ -368,8 +369,8 @@ def test_seal_outlines_are_the_logged_seal_shape(rrd, run_log, vessel):
     assert np.ptp(logged[:, 2, 0]) > 0.05 and np.ptp(logged[:, 5, 0]) > 0.1
     t_seal = ds["time_seal_shape"].values
     half = 0.5 * vessel.cushion.beam_m
-    for entity, n, xz in (("/world/hull/bow_seal", replay.FINGER_STATIONS, logged[:, :3]),
-                          ("/world/hull/bag", replay.BAG_STATIONS, logged[:, 3:])):
+    for entity, n, xz in (("/world/hull/bow_seal", replay_scene.FINGER_STATIONS, logged[:, :3]),
+                          ("/world/hull/bag", replay_scene.BAG_STATIONS, logged[:, 3:])):
         t, strips = _temporal(rrd, entity, "LineStrips3D:strips")
         j = np.searchsorted(t, t_seal - 1e-6)
         np.testing.assert_allclose(t[j], t_seal, atol=1e-9)  # a scene frame at every outline
