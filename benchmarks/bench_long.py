@@ -35,10 +35,13 @@ CHILD = r"""
 import json, resource, sys, time
 t0 = time.perf_counter()
 from ses_sim import load_vessel
+from ses_sim.config import with_value
 from ses_sim.run import RunOptions, irregular_head_sea, simulate
 t_import = time.perf_counter() - t0
 duration, out_dir = float(sys.argv[1]), sys.argv[2]
-vessel = load_vessel("ses35")
+# the linear hull model's keel leaves the water at t = 1609 s in this sea, which stops a
+# run by default; the benchmark measures the cost of the whole record
+vessel = with_value(load_vessel("ses35"), "hull.keel_emergence", "report", "bench")
 options = RunOptions(duration_s=duration, progress=False, keep_traces=False)
 phases = []
 for seed in (1, 2):

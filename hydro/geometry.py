@@ -66,6 +66,12 @@ class SectionTable:
         return np.diff(self.area_m2, axis=1) / self.dz_m
 
     @property
+    def keel_z_m(self) -> np.ndarray:
+        """(n_x,) keel level of each station [m]: the bottom of its lowest cell of positive breadth."""
+        wet = self.breadth_m > 1e-9 * max(float(np.max(self.breadth_m)), 1e-300)
+        return self.z_m[np.where(wet.any(axis=1), wet.argmax(axis=1), self.z_m.size - 1)]
+
+    @property
     def moment_m3(self) -> np.ndarray:
         """(n_x, n_z) first moment ∫ z dA of each section below each level [m³] (cell-constant breadth)."""
         z = self.z_m

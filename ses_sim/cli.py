@@ -67,6 +67,9 @@ def _parser() -> argparse.ArgumentParser:
     craft.add_argument("--restoring", choices=["linear", "nonlinear"], default=None,
                        help="hull buoyancy linearised about the equilibrium, or over the instantaneous wetted hull "
                             "under the wave (hull.restoring); default: as the vessel file says")
+    craft.add_argument("--keel-emergence", choices=["stop", "report"], default=None,
+                       help="with the linear restoring, a keel out of the water stops the run (stop), or is counted "
+                            "in the summary (report) (hull.keel_emergence); default: as the vessel file says")
     craft.add_argument("--water-response", choices=["incident", "strip2d"], default=None,
                        help="the water under the cushion: the incident wave over the static depression, or also "
                             "its 2-D response to the cushion pressure's oscillations (cushion.water_response); "
@@ -257,8 +260,8 @@ def check_ranges(args, ranges) -> None:
 
 
 def _overridden(vessel, args):
-    """The vessel with the command line's ``--speed-kn``, ``--ride-control``, ``--restoring`` and
-    ``--water-response``."""
+    """The vessel with the command line's ``--speed-kn``, ``--ride-control``, ``--restoring``,
+    ``--keel-emergence`` and ``--water-response``."""
     from .config import with_value
     from .errors import ConfigError
 
@@ -271,6 +274,8 @@ def _overridden(vessel, args):
         vessel = with_value(vessel, "ride_control.enabled", args.ride_control == "on", "--ride-control")
     if args.restoring is not None:
         vessel = with_value(vessel, "hull.restoring", args.restoring, "--restoring")
+    if args.keel_emergence is not None:
+        vessel = with_value(vessel, "hull.keel_emergence", args.keel_emergence, "--keel-emergence")
     if args.water_response is not None:
         vessel = with_value(vessel, "cushion.water_response", args.water_response, "--water-response")
     return vessel

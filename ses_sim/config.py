@@ -110,6 +110,10 @@ class Hull(_Strict):
     restoring: Literal["linear", "nonlinear"] = Field(
         "linear", description="hull buoyancy: linearised about the equilibrium, or integrated over the instantaneous "
         "wetted hull under the incident wave (with the Froude-Krylov force)")
+    keel_emergence: Literal["stop", "report"] = Field(
+        "stop", description="with the linear restoring, a keel out of the water (at a hull end or a seal station) "
+        "stops the run, where the linear hull model no longer holds; \"report\" goes on and gives the share of "
+        "the time in the summary")
     stations: Annotated[int, Field(ge=4, le=400)] = Field(
         40, description="slices of the hull's section table (its hydrostatics and the nonlinear restoring)")
     level_spacing_m: Annotated[float, Field(gt=0, le=5.0)] | None = Field(

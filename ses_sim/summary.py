@@ -127,7 +127,7 @@ def linear_range_line(departure_n: float, buoyancy_n: float, keel_out_share: flo
 
     The motion left the linear hull model's range when the heave force departed from its
     linearisation by more than :data:`LINEAR_RANGE_SHARE` of the buoyancy at rest, or a keel
-    left the water at a seal station (``keel_out_share`` of the time, the larger end).
+    left the water at a hull end or a seal station (``keel_out_share`` of the time).
     """
     share = departure_n / buoyancy_n if buoyancy_n > 0.0 else float("inf")
     if share > LINEAR_RANGE_SHARE or keel_out_share > 0.0:
@@ -162,14 +162,15 @@ def summary_table(result) -> str:
     lines.append(f"  {'seals closed (no gap)':26s} bow {stat('gap_bow', 'share_nonpositive'):.1%}, "
                  f"stern {stat('gap_stern', 'share_nonpositive'):.1%} of the time")
     if "keel_immersion_fwd" in stats and result.equilibrium.model.vessel.hydro.enabled:
-        lines.append(f"  {'keel out of the water':26s} at the bow seal {stat('keel_immersion_fwd', 'share_nonpositive'):.1%}, "
-                     f"at the stern seal {stat('keel_immersion_aft', 'share_nonpositive'):.1%} of the time")
+        lines.append(f"  {'keel out of the water':26s} at the bow end {stat('keel_immersion_fwd', 'share_nonpositive'):.1%}, "
+                     f"at the stern end {stat('keel_immersion_aft', 'share_nonpositive'):.1%}, at any station "
+                     f"checked {stat('keel_immersion_least', 'share_nonpositive'):.1%} of the time")
     if "f_hydrostatic_nonlinear" in stats:
         # over the whole run: a free decay's largest excursion comes before the ramp ends
         whole = result.statistics.dataset(whole_run=True)
         lines.append(linear_range_line(
             float(whole["f_hydrostatic_nonlinear"].sel(stat="max_abs")), result.equilibrium.output("f_hydrostatic_heave"),
-            max(float(whole[k].sel(stat="share_nonpositive")) for k in ("keel_immersion_fwd", "keel_immersion_aft"))))
+            float(whole["keel_immersion_least"].sel(stat="share_nonpositive"))))
     lines.append(f"  {'wet-deck clearance':26s} least {stat('wet_deck_clearance', 'min'):.3g} m")
     par = result.sea.parameters
     if "spectrum" in par and "hs_m" in par:

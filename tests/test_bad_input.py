@@ -273,41 +273,6 @@ def test_a_run_failing_at_a_new_path_keeps_its_log_there(work):
     assert not list(work.glob("*partial*"))
 
 
-def test_a_killed_run_leaves_its_log_so_far_beside_the_path(work):
-    """A process killed outright (SIGKILL) cannot rename: the path is untouched and the partial log reads back."""
-    import signal
-    import subprocess
-    import sys
-    import time
-    import warnings
-
-    from ses_sim.mcap_log import read_log
-
-    old = _ok_log(work)
-    before = (work / old).read_bytes()
-    run = subprocess.Popen([sys.executable, "-m", "ses_sim", "run", "v.toml", "--duration", "3000", "--quiet",
-                            "--out", old], cwd=work, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        deadline = time.monotonic() + 300.0
-        while time.monotonic() < deadline and run.poll() is None:
-            partial = list(work.glob(f"{old}.*.partial"))
-            if partial and partial[0].stat().st_size > 3 << 20:  # a few chunks written
-                break
-            time.sleep(0.2)
-        assert run.poll() is None, "the run ended before it was killed"
-        run.send_signal(signal.SIGKILL)
-        run.wait(timeout=60)
-    finally:
-        if run.poll() is None:
-            run.kill()
-    assert (work / old).read_bytes() == before  # the older log was never half-replaced
-    (partial,) = work.glob(f"{old}.{run.pid}.partial")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        ds = read_log(partial)
-    assert float(ds.time.values[-1]) > 10.0 and ds.heave.size == ds.time.size
-
-
 def test_a_full_disk_is_one_line_and_keeps_the_log(tmp_path, capsys):
     """The disk fills up during a run: one line, exit 2, and the log so far stays readable."""
     import subprocess
@@ -330,3 +295,27 @@ def test_a_full_disk_is_one_line_and_keeps_the_log(tmp_path, capsys):
         assert 10.0 < float(ds.time.values[-1]) < 300.0 and ds.heave.size == ds.time.size
     finally:
         subprocess.run(["umount", str(disk)], capture_output=True)
+
+
+def test_a_read_only_folder_is_refused_before_any_work(work, tmp_path, capsys):
+    """A folder on a read-only file system (which root cannot write either): one line naming it, for each
+    command that writes there, and nothing written."""
+    import subprocess
+
+    folder = tmp_path / "read_only"
+    folder.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=1m", "tmpfs", str(folder)],
+                      capture_output=True).returncode:
+        pytest.skip("a read-only tmpfs cannot be mounted here (needs root)")
+    try:
+        log = _ok_log(work)
+        capsys.readouterr()
+        for command in (["run", "v.toml", "--duration", "1", "--quiet", "--out", str(folder / "x.mcap")],
+                        ["replay", log, "--save", str(folder / "x.rrd")],
+                        ["hydro", "inspect", HYDRO.name, "--png", str(folder / "x.png")]):
+            assert main(command) == 2, command
+            (line,) = capsys.readouterr().err.strip().splitlines()
+            assert line.startswith("ses-sim: error: ") and str(folder) in line and "not writable" in line, line
+        assert not list(folder.iterdir())
+    finally:
+        subprocess.run(["umount", str(folder)], capture_output=True)

@@ -1,4 +1,8 @@
-"""A run killed with SIGKILL half-way leaves a log whose finished chunks read back."""
+"""A run killed with SIGKILL half-way leaves a log whose finished chunks read back.
+
+The log is written beside its path, as ``STEM.PID.partial.mcap``, and renamed into place
+when it ends; a killed process cannot rename, so the path keeps what it held.
+"""
 
 import json
 import os
@@ -73,6 +77,8 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
         if child.poll() is None:
             child.kill()
     assert child.returncode == -signal.SIGKILL
+    assert not path.exists()
+    path = tmp_path / f"killed.{child.pid}.partial.mcap"
     assert not path.read_bytes().endswith(MAGIC)  # no footer: killed, not closed
 
     with pytest.warns(RuntimeWarning, match="incomplete"):
@@ -105,17 +111,22 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
 
 
 def test_killed_ses_sim_run_keeps_its_finished_chunks(tmp_path):
-    """A real `ses-sim run` SIGKILLed mid-run: the log reads back from t = 0 up to near the kill."""
+    """A real `ses-sim run` SIGKILLed mid-run over an older log: the older log is as it was, and the
+    partial log beside it reads back from t = 0 up to near the kill."""
     import time
 
     out = tmp_path / "killed.mcap"
+    assert subprocess.run([sys.executable, "-m", "ses_sim", "run", "--duration", "1", "--quiet", "--out", str(out)],
+                          capture_output=True).returncode == 0
+    older = out.read_bytes()
     # a long record at a fine step: the kill comes after ~3 MB of a log of tens of MB
     cmd = [sys.executable, "-m", "ses_sim", "run", "--duration", "3600", "--dt", "0.0025",
            "--quiet", "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    partial = tmp_path / f"killed.{proc.pid}.partial.mcap"
     try:
         deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and (not out.exists() or out.stat().st_size < 3_000_000):
+        while time.monotonic() < deadline and (not partial.exists() or partial.stat().st_size < 3_000_000):
             assert proc.poll() is None, "the run ended before it could be killed"
             time.sleep(0.05)
         os.kill(proc.pid, signal.SIGKILL)
@@ -124,8 +135,9 @@ def test_killed_ses_sim_run_keeps_its_finished_chunks(tmp_path):
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == -signal.SIGKILL
+    assert out.read_bytes() == older  # never half-replaced
     with pytest.warns(RuntimeWarning, match="incomplete"):
-        ds = read_log(out)
+        ds = read_log(partial)
     t = ds.time.values
     assert t[0] == 0.0 and 1.0 < t[-1] < 3600.0
     assert np.all(np.abs(np.diff(t) - 0.01) < 1e-9)  # no sample lost inside what was read

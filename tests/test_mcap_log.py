@@ -190,7 +190,7 @@ def test_unclosed_writer_reads_finished_chunks(tmp_path):
     w = LogWriter(path, {"state": (NAMES, UNITS)}, META, chunk_size=2048)
     w.write("state", np.arange(510) * 0.01, v)
     assert not path.exists()  # written beside the path until it ends
-    (partial,) = tmp_path.glob("killed.mcap.*.partial")
+    (partial,) = tmp_path.glob("killed.*.partial.mcap")
     with pytest.warns(RuntimeWarning, match="incomplete"):
         ds = read_log(partial)
     n = ds.sizes["time"]

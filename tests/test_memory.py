@@ -4,6 +4,8 @@ The wave table is made chunk by chunk, the summary is accumulated as the run goe
 the CLI keeps no traces, so the peak resident memory of ``ses-sim run --duration
 10800`` (1 080 000 logged samples of every channel) must stay under the project's
 400 MB. With the whole wave table (207 MB) and the traces in memory it was 1 GB.
+(``--keel-emergence report``: in this sea the linear hull model's keel leaves the water
+at t = 1609 s, which would stop the run there.)
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ PEAK_RSS_LIMIT_MB = 400.0
 # (RUSAGE_CHILDREN of this test process would be the largest of every child it ran).
 WRAPPER = """
 import resource, subprocess, sys
-r = subprocess.run([sys.executable, "-m", "ses_sim", "run", "--duration", "10800", "--quiet", "--out", sys.argv[1]],
+r = subprocess.run([sys.executable, "-m", "ses_sim", "run", "--duration", "10800", "--keel-emergence", "report", "--quiet", "--out", sys.argv[1]],
                    capture_output=True, text=True)
 sys.stderr.write(r.stderr)
 print(r.returncode, r.stdout.count("10800 s simulated"), resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)

@@ -1,6 +1,8 @@
 """The physical range of a run: a run that leaves it stops, names the cause, and keeps its log.
 
-* the side hulls out of the water at both ends (the linear hull model no longer holds);
+* the side hulls out of the water at every station (the linear hull model no longer holds);
+* a keel out of the water at one hull end only (with the linear restoring, unless
+  ``hull.keel_emergence = "report"``);
 * the wet deck in the water inside the cushion;
 * a large wave that drives the craft out of its range in the middle of a run.
 
@@ -36,6 +38,37 @@ def test_keel_out_of_the_water_stops_the_run(ses35, tmp_path):
     assert read_log(path).hull_immersion.values[0] == r.traces.hull_immersion.values[0]
 
 
+def test_a_keel_out_at_one_end_stops_a_linear_run(ses35, tmp_path):
+    """Trimmed 2.5 deg bow down, the stern end of the keel is out and the stern seal station still in."""
+    import math
+
+    from ses_sim.config import with_value
+    from ses_sim.summary import summary_table
+
+    pitch = math.radians(2.5)
+    options = RunOptions(duration_s=5.0, initial_pitch_rad=pitch, progress=False)
+    r = simulate(ses35, waves.calm(), options, log_path=tmp_path / "keel_end.mcap")
+    assert r.status == DIVERGED and "a keel left the water" in r.message and "t = 0.000 s" in r.message
+    # by hand: at x the keel lies T − z3 + x z5 below the calm water (motions from the equilibrium draft)
+    depth = {x: r.equilibrium.draft_m + x * pitch for x in (-17.5, -14.0, 14.0, 17.5)}
+    assert depth[-17.5] < 0.0 < depth[-14.0]
+    tr = r.traces
+    assert tr.keel_immersion_aft.values[0] == pytest.approx(depth[-17.5], abs=1e-12)
+    assert tr.keel_immersion_fwd.values[0] == pytest.approx(depth[17.5], abs=1e-12)
+    assert tr.keel_immersion_least.values[0] == pytest.approx(depth[-17.5], abs=1e-12)
+    assert tr.hull_immersion.values[0] == pytest.approx(depth[17.5], abs=1e-12)
+    assert read_log(tmp_path / "keel_end.mcap").keel_immersion_least.values[0] == tr.keel_immersion_least.values[0]
+    # counted instead: the run goes on, and the summary gives the share of the time
+    counted = simulate(with_value(ses35, "hull.keel_emergence", "report", "test"), waves.calm(), options)
+    assert counted.status == "completed"
+    out_share = float(np.mean(counted.traces.keel_immersion_aft.values <= 0.0))
+    assert 0.0 < out_share < 1.0
+    assert f"at the stern end {out_share:.1%}" in summary_table(counted)
+    # the nonlinear restoring carries an emerging hull: no stop
+    carried = simulate(with_value(ses35, "hull.restoring", "nonlinear", "test"), waves.calm(), options)
+    assert carried.status == "completed"
+
+
 def test_wet_deck_in_the_water_stops_the_run(ses35, tmp_path):
     r = simulate(ses35, waves.calm(), RunOptions(duration_s=5.0, initial_heave_m=-2.05, progress=False),
                  log_path=tmp_path / "deck.mcap")
@@ -54,10 +87,10 @@ def test_a_large_sea_stops_the_run_where_it_leaves_the_range(ses35):
     sea = waves.regular(2.5, 6.0)  # H/λ = 0.044: a real wave, too big for this craft
     # logged at every step, so that the row that left the range is in the traces
     r = simulate(ses35, sea, RunOptions(duration_s=60.0, ramp_s=5.0, log_rate_hz=200.0, progress=False))
-    assert r.status == DIVERGED and ("hulls left" in r.message or "wet deck" in r.message)
+    assert r.status == DIVERGED and ("keel left" in r.message or "wet deck" in r.message)
     assert 0.5 < r.time_s < 60.0  # in the middle of the run, as the wave grows
     tr = r.traces
-    inside = np.minimum(tr.hull_immersion.values, tr.wet_deck_clearance.values)
+    inside = np.minimum(tr.keel_immersion_least.values, tr.wet_deck_clearance.values)
     assert inside[-1] <= 0.0 and np.all(inside[:-1] > 0.0)
 
 

@@ -95,7 +95,7 @@ def test_large_waves_at_the_resonances_run_or_stop_in_the_physical_range():
     """kA 0.01 to 0.10 at 50 kn at the heave-pitch and cushion resonances (reported, not tuned).
 
     No case may fail or go non-finite: each completes, or stops where the model leaves its
-    physical range (the wet deck in the water), saying so. The mean sinkage is reported;
+    physical range (the wet deck in the water, a keel out of it), saying so. The mean sinkage is reported;
     at small amplitude it is second order in the wave amplitude.
     """
     vessel = load_vessel("ses35")
@@ -111,7 +111,7 @@ def test_large_waves_at_the_resonances_run_or_stop_in_the_physical_range():
     status = ds.status.values
     assert set(status.ravel()) <= {"completed", "diverged"}
     for s, m in zip(status.ravel(), ds.message.values.ravel()):
-        assert s == "completed" or "wet deck entered the water" in m, m
+        assert s == "completed" or "wet deck entered the water" in m or "a keel left the water" in m, m
     done = status == "completed"
     assert np.all(np.isfinite(ds.heave_mean.values[done]))
     # at the cushion resonance every steepness runs, and the craft rises on its cushion

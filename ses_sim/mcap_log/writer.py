@@ -138,12 +138,12 @@ class LogWriter:
         self._compressor = zstandard.ZstdCompressor(level=compression_level)
         # The log is written beside the path and renamed into place when it ends, so a
         # file at the path is never half-replaced: an older log there is replaced only by
-        # a complete one. A process killed outright leaves NAME.PID.partial, readable up
-        # to its last complete chunk.
+        # a complete one. A process killed outright leaves STEM.PID.partial.mcap, readable
+        # up to its last complete chunk (the suffix kept, for the tools that go by it).
         self._path = os.fspath(path)
         self._replaces = os.path.exists(self._path)
-        head, tail = os.path.split(self._path)
-        self._writing = os.path.join(head, f"{tail}.{os.getpid()}.partial")
+        stem, suffix = os.path.splitext(self._path)
+        self._writing = f"{stem}.{os.getpid()}.partial{suffix}"
         self._file = open(self._writing, "wb")
         self._closed = False
         # Per group: channel id, record dtype, samples written so far.

@@ -83,16 +83,21 @@ def hull_restoring_nonlinear(P, table: int, w, columns, rho_g: float, buoyancy0:
 
 
 @kernel
-def keel_immersion(draft: float, x_fwd: float, x_aft: float, z3: float, z5: float, zeta_fwd: float,
-                   zeta_aft: float) -> tuple[float, float, float]:
-    """Depth [m] of the side hulls' keel below the water at two stations (negative: out of the water).
+def keel_immersion(keel_fwd_end: float, keel_bow_seal: float, keel_stern_seal: float, keel_aft_end: float,
+                   x_fwd_end: float, x_bow_seal: float, x_stern_seal: float, x_aft_end: float, z3: float, z5: float,
+                   zeta_fwd_end: float, zeta_bow_seal: float, zeta_stern_seal: float,
+                   zeta_aft_end: float) -> tuple[float, float, float, float]:
+    """Depth [m] of the side hulls' keel below the water (negative: out of it) at the hull ends and the seal stations.
 
-    At x the keel lies ``draft − z3 + x z5`` below the design waterline and the water
-    stands ``ζ(x)`` above it. Returns (forward, aft, the deeper of the two).
+    At x the keel lies ``T(x) − z3 + x z5`` below the design waterline (``T(x)`` its
+    depth at rest there) and the water stands ``ζ(x)`` above it. Returns (at the bow
+    end, at the stern end, the least of the four stations, the deepest).
     """
-    fwd = draft - z3 + x_fwd * z5 + zeta_fwd
-    aft = draft - z3 + x_aft * z5 + zeta_aft
-    return fwd, aft, max(fwd, aft)
+    fwd = keel_fwd_end - z3 + x_fwd_end * z5 + zeta_fwd_end
+    bow = keel_bow_seal - z3 + x_bow_seal * z5 + zeta_bow_seal
+    stern = keel_stern_seal - z3 + x_stern_seal * z5 + zeta_stern_seal
+    aft = keel_aft_end - z3 + x_aft_end * z5 + zeta_aft_end
+    return fwd, aft, min(fwd, bow, stern, aft), max(fwd, bow, stern, aft)
 
 
 def hull_buoyancy(vessel, z3: float, z5: float) -> tuple[float, float]:
@@ -115,14 +120,29 @@ class Hydrostatics(Subsystem):
     def nonlinear(self) -> bool:
         return self.vessel.hull.restoring == "nonlinear" and self.vessel.hydro.enabled
 
+    @property
+    def keel_stations(self) -> np.ndarray:
+        """x [m] where the keel is checked: the bow end, the bow seal, the stern seal, the stern end."""
+        extent, c = hull_extent(self.vessel), self.vessel.cushion
+        return np.array([extent.x_fwd_m, c.x_fwd_m, c.x_aft_m, extent.x_aft_m])
+
+    @property
+    def keel_depths(self) -> np.ndarray:
+        """Keel depth at rest below the design waterline [m] at :attr:`keel_stations` (the section table's
+        station nearest each; the ends are the end slices)."""
+        table = section_table(self.vessel)
+        nearest = np.abs(table.x_m[None, :] - self.keel_stations[:, None]).argmin(axis=1)
+        return -table.keel_z_m[nearest]
+
     def parameters(self):
         v = self.vessel
-        out = {"buoyancy0": 0.0, "moment0": 0.0, "stiffness": np.zeros(4), "draft": hull_extent(v).draft_m,
-               # the keel is checked where the wave is known, at the seal stations
-               "x_fwd": v.cushion.x_fwd_m, "x_aft": v.cushion.x_aft_m,
+        linear = v.hydro.enabled and not self.nonlinear
+        out = {"buoyancy0": 0.0, "moment0": 0.0, "stiffness": np.zeros(4),
+               "keel_station_x": self.keel_stations, "keel_depth": self.keel_depths,
                # with the hull hydrodynamics off there is no hull model to leave; the
                # nonlinear restoring carries a hull out of the water
-               "keel_limit": 0.0 if v.hydro.enabled and not self.nonlinear else -1e300}
+               "keel_limit": 0.0 if linear else -1e300,
+               "keel_end_limit": 0.0 if linear and v.hull.keel_emergence == "stop" else -1e300}
         if self.nonlinear:
             table = section_table(v)
             # the breadths at rest follow the table; the equilibrium sets them
@@ -140,25 +160,33 @@ class Hydrostatics(Subsystem):
                                                      "p.stiffness[2]", "p.stiffness[3]", "heave", "pitch"),
                                     ("f_hydrostatic_heave", "f_hydrostatic_pitch"))
         return (restoring_stage,
-                Stage(keel_immersion, ("p.draft", "p.x_fwd", "p.x_aft", "z3", "z5", "wave_bow_seal",
-                                       "wave_stern_seal"), ("keel_immersion_fwd", "keel_immersion_aft",
-                                                            "hull_immersion")))
+                Stage(keel_immersion, (*(f"p.keel_depth[{i}]" for i in range(4)),
+                                       *(f"p.keel_station_x[{i}]" for i in range(4)), "z3", "z5",
+                                       "wave_hull_fwd_end", "wave_bow_seal", "wave_stern_seal", "wave_hull_aft_end"),
+                      ("keel_immersion_fwd", "keel_immersion_aft", "keel_immersion_least", "hull_immersion")))
 
     def wave_terms(self):
-        c = self.vessel.cushion
-        terms = [WaveTerm("wave_bow_seal", "elevation", x_m=c.x_fwd_m),
-                 WaveTerm("wave_stern_seal", "elevation", x_m=c.x_aft_m)]
+        x_fwd_end, x_bow_seal, x_stern_seal, x_aft_end = (float(x) for x in self.keel_stations)
+        terms = [WaveTerm("wave_bow_seal", "elevation", x_m=x_bow_seal),
+                 WaveTerm("wave_stern_seal", "elevation", x_m=x_stern_seal),
+                 WaveTerm("wave_hull_fwd_end", "elevation", x_m=x_fwd_end),
+                 WaveTerm("wave_hull_aft_end", "elevation", x_m=x_aft_end)]
         if self.nonlinear:
             terms += [WaveTerm(f"{STATION_WAVE}{i}", "elevation", x_m=float(x))
                       for i, x in enumerate(section_table(self.vessel).x_m)]
         return tuple(terms)
 
     def limits(self):
-        # a keel out of the water at one end now and then is reported (the summary); the
-        # hulls out at both ends is a craft the linear hull model cannot carry
-        return (Limit("hull_immersion", "the side hulls left the water (their keels clear of it at both seal "
-                      "stations), where the linear hull model no longer holds: a smaller sea, a deeper hull, or "
-                      "hull.restoring = \"nonlinear\"", min_param="hydrostatics.keel_limit"),)
+        # the linear hull model holds while the keel is in the water; with keel_emergence
+        # "report" a keel out now and then is only counted, the hulls out at every
+        # station still stop the run
+        return (Limit("hull_immersion", "the side hulls left the water (their keels clear of it at the hull ends "
+                      "and the seal stations), where the linear hull model no longer holds: a smaller sea, a deeper "
+                      "hull, or hull.restoring = \"nonlinear\"", min_param="hydrostatics.keel_limit"),
+                Limit("keel_immersion_least", "a keel left the water (at a hull end or a seal station), where the "
+                      "linear hull model no longer holds: hull.restoring = \"nonlinear\" carries it, "
+                      "hull.keel_emergence = \"report\" (--keel-emergence report) goes on and counts it, or a "
+                      "smaller sea or a deeper hull", min_param="hydrostatics.keel_end_limit"))
 
     def contributions(self):
         return (Contribution("f_hydrostatic_heave", "force_heave"), Contribution("f_hydrostatic_pitch", "force_pitch"))
@@ -171,9 +199,11 @@ class Hydrostatics(Subsystem):
             out.append(Channel("f_hydrostatic_nonlinear", "N", "the hull force's departure from its linearisation "
                                "about the equilibrium", "forces"))
         return tuple(out) + (
-            Channel("keel_immersion_fwd", "m", "keel depth below the water at the bow seal station", "hull"),
-            Channel("keel_immersion_aft", "m", "keel depth below the water at the stern seal station", "hull"),
-            Channel("hull_immersion", "m", "the deeper of the two keel depths", "hull"))
+            Channel("keel_immersion_fwd", "m", "keel depth below the water at the bow end of the hulls", "hull"),
+            Channel("keel_immersion_aft", "m", "keel depth below the water at the stern end of the hulls", "hull"),
+            Channel("keel_immersion_least", "m", "the least keel depth of the hull ends and the seal stations",
+                    "hull"),
+            Channel("hull_immersion", "m", "the deepest keel depth of the hull ends and the seal stations", "hull"))
 
     def equilibrium_parameters(self, trial):
         z3, z5 = trial.unknowns["heave_eq"], trial.unknowns["trim_eq"]
