@@ -22,7 +22,7 @@ process and side by side,
    ``evaluate`` calls (``bench_run.evaluate_x4_fn``);
 2. the wave table: one 10 s chunk (what ``simulate`` makes at a time) of each
    layout's table, timed in interleaved rounds too (setup work that grows with the
-   number of columns, six per phasor pass);
+   number of columns: the block sums cost about as much per column);
 3. a 3-hour sea state end to end from a fresh process, as ``bench_long.py`` runs it
    (imports, sea, setup, the wave table chunk by chunk, integration, the MCAP log at
    100 Hz; no traces kept; one thread; compile and fit caches warmed by a 20 s child
@@ -256,7 +256,7 @@ def child_warm() -> None:
 def child_long(out_path: Path, restoring: str, stations: str, duration_s: str, log_dir: Path) -> None:
     """Subprocess: one run as ``ses-sim run`` makes it (bench_long's child, one case), timed from the process start."""
     from ses_sim.run import RunOptions, simulate
-    from ses_sim.waves.table import _phasor_sums
+    from ses_sim.waves.table import _block_sums
 
     t_import = time.perf_counter() - _T_START
     duration = float(duration_s)
@@ -283,7 +283,7 @@ def child_long(out_path: Path, restoring: str, stations: str, duration_s: str, l
         "ru_maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         # loaded from the cache (as after the warm-up child) or compiled here (sources changed meanwhile)
         "cache": {name: bench_run._cache_stats(f) for name, f in (
-            ("integrate_steps", code.integrate_steps), ("evaluate", code.evaluate), ("phasor_sums", _phasor_sums))},
+            ("integrate_steps", code.integrate_steps), ("evaluate", code.evaluate), ("block_sums", _block_sums))},
         "module": getattr(code.integrate_steps, "py_func", code.integrate_steps).__module__}))
 
 
@@ -420,7 +420,6 @@ def measure_wave_table(cases: dict[str, Case], rounds: int) -> dict:
     return {"chunk_s": CHUNK_S, "rows": 2 * n + 1, "first_step": first, "rounds": rounds,
             "n_components": int(lin.sea.n_components),
             "cases": {label: {"n_table_columns": int(case.inputs.waves.shape[1]),
-                              "phasor_passes": int(case.inputs.waves.shape[1]) // 6,
                               "chunk_ms": 1e3 * t[label]["median_s"], "chunk_min_ms": 1e3 * t[label]["min_s"],
                               "ratio_to_linear": t[label]["median_s"] / base,
                               "three_hours_s": t[label]["median_s"] * n_chunks}
@@ -550,15 +549,15 @@ def render(res: dict) -> str:
         "## 2. Wave table",
         "",
         f"One {wt['chunk_s']:.0f} s chunk ({wt['rows']} half-step rows, {wt['n_components']} components), as "
-        f"`simulate` makes the table chunk by chunk; {wt['rounds']} interleaved rounds, median. The phasor sums run "
-        "once per six columns.",
+        f"`simulate` makes the table chunk by chunk; {wt['rounds']} interleaved rounds, median. The block sums "
+        "cost about as much per column.",
         "",
-        "| layout | table columns | phasor passes | chunk [ms] | / linear | 3 hours at this rate [s] |",
-        "|---|---|---|---|---|---|",
+        "| layout | table columns | chunk [ms] | / linear | 3 hours at this rate [s] |",
+        "|---|---|---|---|---|",
     ]
     for label, c in wt["cases"].items():
         lines.append(f"| {label.replace('_', ', ')} stations" if label != "linear" else "| linear")
-        lines[-1] += (f" | {c['n_table_columns']} | {c['phasor_passes']} | {c['chunk_ms']:.1f} | "
+        lines[-1] += (f" | {c['n_table_columns']} | {c['chunk_ms']:.1f} | "
                       f"**×{c['ratio_to_linear']:.2f}** | {c['three_hours_s']:.1f} |")
     rows = [("imports", "import_s"), ("sea components", "sea_s"), ("setup", "setup_s"),
             ("wave table (in chunks)", "waves_s"), ("integration", "integration_s"),
@@ -618,8 +617,7 @@ def render(res: dict) -> str:
     lines += [
         f"End to end the nonlinear mode adds {dt:+.1f} s: {dw:+.1f} s in the wave table "
         f"(×{ratio['waves_s']:.1f}: {wt['cases'][nl]['n_table_columns']} columns instead of "
-        f"{wt['cases']['linear']['n_table_columns']}, {wt['cases'][nl]['phasor_passes']} phasor passes instead of "
-        f"{wt['cases']['linear']['phasor_passes']}) and {di:+.1f} s in the integration "
+        f"{wt['cases']['linear']['n_table_columns']}) and {di:+.1f} s in the integration "
         f"(×{ratio['integration_s']:.2f}). In the step, the four station sums of the kernel alone take "
         f"{c_nl['kernel_x4_us']:.2f} µs of the {c_nl['added_us']:.2f} µs the nonlinear step adds at "
         f"{DEFAULT_STATIONS} stations (a loop of its own at a fixed pose, so only indicative: about all of the "

@@ -252,7 +252,7 @@ def test_wave_table_layout():
 
 
 def test_wave_table_takes_any_number_of_terms():
-    """More terms than one pass sums: groups of six, each column as if alone."""
+    """Terms past the first six: each column as if alone, the padding zero."""
     comps = _sea()
     extra = tuple(WaveTerm(f"zeta_{i}", "elevation", x_m=-10.0 + 3.0 * i) for i in range(8))
     table = waves.wave_table(comps, 12.0, 0.02, 600, TERMS + extra, _excitation(comps), 3.0)
@@ -285,6 +285,45 @@ def test_wave_table_matches_direct_sum(speed):
         direct = r * np.real(phasors @ exc[:, dof])
         err = np.max(np.abs(table.columns[:, col] - direct)) / np.max(np.abs(direct))
         assert err < 1e-9
+
+
+def test_block_basis_reproduces_the_rotations():
+    """The factors of a block give e^{iθl} within the stated tolerance: a wide band (recompressed
+    below the Chebyshev series' length), one frequency and a repeated one (a band of zero width)."""
+    from ses_sim.waves.table import _BLOCK, BASIS_TOLERANCE, _block_basis
+
+    for theta, most in ((np.linspace(0.001, 0.15, 300), 40), (np.array([0.07]), 1), (np.array([0.02, 0.02]), 1)):
+        basis, q_re, q_im = _block_basis(theta)
+        rank = q_re.shape[0]
+        assert basis.shape == (_BLOCK, 2 * rank) and rank <= most
+        p = basis[:, :rank] - 1j * basis[:, rank:]
+        exact = np.exp(1j * np.outer(np.arange(_BLOCK), theta))
+        assert np.max(np.abs(p @ (q_re + 1j * q_im) - exact)) < BASIS_TOLERANCE
+
+
+@pytest.mark.parametrize("first_block", [1, 4200])
+def test_table_rows_are_their_blocks_exact_rotations(first_block):
+    """Early and three hours into a run, every row of a chunk against its block's first-row
+    phasors rotated exactly: within BASIS_TOLERANCE of each column's sum of |a_j C_mj|, beyond
+    the rounding of the phases ω_e t + ε themselves (eps ω_e t rad, 2e-10 at 3 hours), which
+    both sides share up to how they round."""
+    from ses_sim.waves.table import _BLOCK, BASIS_TOLERANCE
+
+    comps = _sea()
+    exc = _excitation(comps)
+    first = first_block * waves.CHUNK_STEP_MULTIPLE  # t = 2.56 s and 10752 s at dt = 0.01 s
+    table = waves.wave_table(comps, 12.0, 0.01, 3 * waves.CHUNK_STEP_MULTIPLE + 7, TERMS, exc, 0.0,
+                             first_step=first)
+    coef = waves.column_coefficients(comps, TERMS, exc)[: len(TERMS)]
+    omega_e, h = waves.encounter_frequency(comps, 12.0), 0.005
+    rows = np.arange(table.time.size)
+    start = rows // _BLOCK * _BLOCK
+    anchor = comps.amplitude * np.exp(1j * (omega_e * ((2 * first + start) * h)[:, None] + comps.phase))
+    exact = ((anchor * np.exp(1j * omega_e * ((rows - start) * h)[:, None])) @ coef.T).real
+    scale = np.abs(comps.amplitude * coef).sum(axis=1)
+    err = np.max(np.abs(table.columns[:, : len(TERMS)] - exact), axis=0) / scale
+    phase_rounding = np.finfo(float).eps * omega_e.max() * table.time[-1]
+    assert np.all(err < BASIS_TOLERANCE + phase_rounding), err
 
 
 def test_cushion_integral_vs_quadrature():

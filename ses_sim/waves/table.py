@@ -31,6 +31,7 @@ or sum the components directly.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -40,18 +41,25 @@ import numpy as np
 from .components import WaveComponents, encounter_frequency
 
 PHASOR_GROUP = 6
-"""Columns summed per pass of :func:`_phasor_sums`; a table of more wave terms is
-summed in groups of this many (the last group padded with zero coefficients)."""
+"""The table's width is a multiple of this many columns: its wave terms, then zero
+columns (:func:`column_coefficients` pads the coefficients)."""
 
-_PHASOR_BLOCK = 512
-"""Half-steps between exact re-evaluations of the rotating phasors.  After
-512 complex multiplications the accumulated rounding is ~1e-13 relative.
-Even, so that the two-rows-per-pass loop of :func:`_phasor_sums` restarts on
-an even row."""
+_BLOCK = 512
+"""Half-steps of a block of the table.  At each block's first row the component
+phasors are evaluated exactly (a cos and a sin each), so nothing accumulates from
+block to block; the rows within come from the block's expansion
+(:func:`_block_basis`).  Even, so that blocks start on whole steps."""
 
-CHUNK_STEP_MULTIPLE = _PHASOR_BLOCK // 2
+CHUNK_STEP_MULTIPLE = _BLOCK // 2
 """A chunk of a run's wave table starts at a multiple of this many steps: on a
-re-evaluation row, so that the chunks equal one table of the whole run."""
+block's first row, so that the chunks equal one table of the whole run."""
+
+BASIS_TOLERANCE = 1e-12
+"""Bound of the truncations of the block expansion (:func:`_block_basis`), relative
+to Σ_j |a_j C_mj| of each column m: a row differs from the exact sum by at most
+this share of it, beyond rounding.  The expansion's own rounding is ~1e-13 (eps
+times the norm of the block's rotations); the measured departures from the exact
+sums are ~1e-15 of Σ_j |a_j C_mj| (tests/test_waves.py)."""
 
 
 # --------------------------------------------------------------------------
@@ -81,8 +89,8 @@ def elevation_grid(components: WaveComponents, x_m: np.ndarray, t_s: np.ndarray,
     the time phasors of a block are those of the first block times one factor per
     component, ``e^{iω(t_0 + m h)}``, a complex multiplication instead of a complex
     exponential each; the factor is exact at every block start, so rounding does not
-    accumulate. The run's wave table sums the same series by a phasor recurrence
-    (:func:`_phasor_sums`), tested against this.
+    accumulate. The run's wave table sums the same series block by block
+    (:func:`_block_sums`), tested against this.
 
     Parameters
     ----------
@@ -154,79 +162,121 @@ class WaveTable:
     columns: np.ndarray
 
 
-@numba.njit(cache=True, fastmath={"reassoc", "contract"})
-def _phasor_sums(omega_e: np.ndarray, amplitude: np.ndarray, phase: np.ndarray,
-                 coef_re: np.ndarray, coef_im: np.ndarray, h: float, i_first: int,
-                 out: np.ndarray, c0: int) -> None:
-    """out[i, c0 + m] = Re Σ_j a_j e^{i(ω_ej t_i + ε_j)} C[m, j], t_i = (i_first + i)·h, m < 6.
+def _block_basis(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Factors of the phasor rotations over one block: e^{iθ_j l} ≈ Σ_k P[l, k] Q[k, j], l < _BLOCK.
 
-    The phasors z_j = a_j e^{i(ω_ej t + ε_j)} advance by complex
-    multiplication instead of a cos/sin each; every _PHASOR_BLOCK steps they
-    restart from the exact value so rounding cannot accumulate.  Arrays are
-    split into real and imaginary parts and only the real part of each sum is
-    formed, so the sums over j vectorise.
+    With the block's centre c = (L − 1)/2, l' = l − c, the band's centre θ_c and
+    half-width Δ, and u_j = (θ_j − θ_c)/Δ in [−1, 1], the Jacobi–Anger expansion
+    e^{ixu} = Σ_k ε_k i^k J_k(x) T_k(u) (ε_0 = 1, else 2) gives::
 
-    Speed: the loop is bound by loads of C, not by arithmetic.  One pass over
-    j serves two rows, z(t) and z(t + h) = z(t) e^{iω_e h}, with the six
-    column sums of each row in registers, so each C[m, j] is loaded once per
-    two rows; the phasor then advances by e^{2iω_e h} in the same pass.
-    That is 1.7–1.9× the speed of one row and one column per pass (four rows
-    per pass spill registers and are slower).  So the kernel sums six columns;
-    :func:`wave_table` calls it once per group of six.
+        e^{iθ_j l} = e^{iθ_j c} e^{iθ_c l'} e^{iΔ l' u_j}
+                   = Σ_k [ε_k i^k J_k(Δ l') e^{iθ_c l'}] [T_k(u_j) e^{iθ_j c}]
+
+    A sea is a narrow band on the half-step grid (θ = ω_e dt/2 ≤ 0.15 where RK4
+    resolves it), so Δ l' stays small and the series is short: it is cut at the K
+    whose remainder, at most Σ_{k≥K} 2 (x/2)^k / k! with x = Δ L/2, is below half
+    :data:`BASIS_TOLERANCE`.  The series serves any set of frequencies in the band;
+    the sea's own set needs fewer terms, so the product is recompressed, through the
+    SVD of its small core, to the singular values above half the tolerance (a
+    dropped value σ changes a row by at most σ ||g||_2 <= σ Σ_j |g_j|). Then a block
+    of rows costs about K (4 n_components + 2 L) multiply-adds per column instead of
+    2 L n_components (K = 30 for ses35's 400 components at 5 ms, from 45 terms).
+
+    Parameters
+    ----------
+    theta : (n,) phasor rotation per table row ω_e h of each component [rad].
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray, numpy.ndarray)
+        ``(L, 2K)`` real basis [Re P, −Im P] (so that Re(P W) = basis · [Re W; Im W]),
+        and the ``(K, n)`` real and imaginary parts of Q.
     """
-    n_time = out.shape[0]
+    from scipy.special import jv
+
+    lo, hi = float(theta.min()), float(theta.max())
+    centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    c = 0.5 * (_BLOCK - 1)
+    x = half * c
+    # smallest K with the remainder bound 2 Σ_{k≥K} (x/2)^k/k! below the tolerance (the terms
+    # fall at least geometrically, by x/2/(k+1) < 1/2, once k + 1 > x)
+    k_max, term, tail = 0, 2.0, math.inf
+    while tail > 0.5 * BASIS_TOLERANCE:
+        k_max += 1
+        term *= 0.5 * x / k_max
+        ratio = 0.5 * x / (k_max + 1)
+        tail = term / (1.0 - ratio) if ratio < 1.0 else math.inf
+    k = np.arange(k_max)
+    lag = np.arange(_BLOCK) - c
+    weight = np.where(k == 0, 1.0, 2.0) * (1j ** k)
+    p = weight * jv(k[None, :], half * lag[:, None]) * np.exp(1j * centre * lag)[:, None]
+    u = (theta - centre) / half if half > 0.0 else np.zeros_like(theta)
+    q = np.cos(np.outer(k, np.arccos(np.clip(u, -1.0, 1.0)))) * np.exp(1j * theta * c)
+    # recompress: P Q = U1 (R1 R2^H) U2^H, and the SVD of the K x K core
+    u1, r1 = np.linalg.qr(p)
+    u2, r2 = np.linalg.qr(q.conj().T)
+    left, sigma, right = np.linalg.svd(r1 @ r2.conj().T)
+    keep = max(1, int(np.count_nonzero(sigma > 0.5 * BASIS_TOLERANCE)))
+    p = u1 @ (left[:, :keep] * sigma[:keep])
+    q = right[:keep] @ u2.conj().T
+    return (np.ascontiguousarray(np.concatenate([p.real, -p.imag], axis=1)), np.ascontiguousarray(q.real),
+            np.ascontiguousarray(q.imag))
+
+
+@functools.lru_cache(maxsize=8)
+def _basis_of(theta_bytes: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return _block_basis(np.frombuffer(theta_bytes))
+
+
+def _cached_basis(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_block_basis` of ``theta``, made once per sea and step (a run's chunks share it)."""
+    return _basis_of(np.ascontiguousarray(theta, dtype=np.float64).tobytes())
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _block_sums(omega_e: np.ndarray, amplitude: np.ndarray, phase: np.ndarray, coef_re: np.ndarray,
+                coef_im: np.ndarray, h: float, i_first: int, basis: np.ndarray, q_re: np.ndarray,
+                q_im: np.ndarray, out: np.ndarray) -> None:
+    """out[i, m] = Re Σ_j a_j e^{i(ω_ej t_i + ε_j)} C[m, j], t_i = (i_first + i)·h, block by block.
+
+    ``i_first`` is a multiple of _BLOCK.  At the first row of each block, t_0, the
+    phasors z_j = a_j e^{i(ω_ej t_0 + ε_j)} are exact; with g_mj = z_j C[m, j] and
+    the factors of :func:`_block_basis`, the block's rows are
+    Re Σ_k P[l, k] W[k, m] with W = Q g: two small products instead of a sum over
+    the components per row.  Each row depends only on its block's first time and
+    its place in the block, so a table made in chunks holds the whole table's
+    numbers bit for bit.
+    """
+    n_time, n_cols = out.shape
     n_comp = omega_e.size
-    w_re = np.cos(omega_e * h)
-    w_im = np.sin(omega_e * h)
-    w2_re = np.cos(2.0 * omega_e * h)
-    w2_im = np.sin(2.0 * omega_e * h)
-    z_re = np.empty(n_comp)
-    z_im = np.empty(n_comp)
-    c0r, c1r, c2r, c3r, c4r, c5r = coef_re[0], coef_re[1], coef_re[2], coef_re[3], coef_re[4], coef_re[5]
-    c0i, c1i, c2i, c3i, c4i, c5i = coef_im[0], coef_im[1], coef_im[2], coef_im[3], coef_im[4], coef_im[5]
-    for i0 in range(0, n_time, _PHASOR_BLOCK):
+    rank = q_re.shape[0]
+    g_re = np.empty((n_cols, n_comp))
+    g_im = np.empty((n_cols, n_comp))
+    w = np.empty((n_cols, 2 * rank))
+    for i0 in range(0, n_time, _BLOCK):
         t0 = (i_first + i0) * h
         for j in range(n_comp):
             arg = omega_e[j] * t0 + phase[j]
-            z_re[j] = amplitude[j] * math.cos(arg)
-            z_im[j] = amplitude[j] * math.sin(arg)
-        i_end = min(i0 + _PHASOR_BLOCK, n_time)
-        for i in range(i0, i_end, 2):
-            # a*: row i from z; b*: row i + 1 from y = z e^{iω_e h}
-            a0 = a1 = a2 = a3 = a4 = a5 = 0.0
-            b0 = b1 = b2 = b3 = b4 = b5 = 0.0
-            for j in range(n_comp):
-                zr = z_re[j]
-                zi = z_im[j]
-                yr = zr * w_re[j] - zi * w_im[j]
-                yi = zr * w_im[j] + zi * w_re[j]
-                a0 += zr * c0r[j] - zi * c0i[j]
-                b0 += yr * c0r[j] - yi * c0i[j]
-                a1 += zr * c1r[j] - zi * c1i[j]
-                b1 += yr * c1r[j] - yi * c1i[j]
-                a2 += zr * c2r[j] - zi * c2i[j]
-                b2 += yr * c2r[j] - yi * c2i[j]
-                a3 += zr * c3r[j] - zi * c3i[j]
-                b3 += yr * c3r[j] - yi * c3i[j]
-                a4 += zr * c4r[j] - zi * c4i[j]
-                b4 += yr * c4r[j] - yi * c4i[j]
-                a5 += zr * c5r[j] - zi * c5i[j]
-                b5 += yr * c5r[j] - yi * c5i[j]
-                z_re[j] = zr * w2_re[j] - zi * w2_im[j]
-                z_im[j] = zr * w2_im[j] + zi * w2_re[j]
-            out[i, c0 + 0] = a0
-            out[i, c0 + 1] = a1
-            out[i, c0 + 2] = a2
-            out[i, c0 + 3] = a3
-            out[i, c0 + 4] = a4
-            out[i, c0 + 5] = a5
-            if i + 1 < i_end:
-                out[i + 1, c0 + 0] = b0
-                out[i + 1, c0 + 1] = b1
-                out[i + 1, c0 + 2] = b2
-                out[i + 1, c0 + 3] = b3
-                out[i + 1, c0 + 4] = b4
-                out[i + 1, c0 + 5] = b5
+            zr = amplitude[j] * math.cos(arg)
+            zi = amplitude[j] * math.sin(arg)
+            for m in range(n_cols):
+                g_re[m, j] = zr * coef_re[m, j] - zi * coef_im[m, j]
+                g_im[m, j] = zr * coef_im[m, j] + zi * coef_re[m, j]
+        for m in range(n_cols):
+            for k in range(rank):
+                sr = 0.0
+                si = 0.0
+                for j in range(n_comp):
+                    sr += q_re[k, j] * g_re[m, j] - q_im[k, j] * g_im[m, j]
+                    si += q_re[k, j] * g_im[m, j] + q_im[k, j] * g_re[m, j]
+                w[m, k] = sr
+                w[m, rank + k] = si
+        for l in range(min(_BLOCK, n_time - i0)):
+            for m in range(n_cols):
+                s = 0.0
+                for k in range(2 * rank):
+                    s += basis[l, k] * w[m, k]
+                out[i0 + l, m] = s
 
 
 def column_coefficients(components: WaveComponents, terms, excitation: np.ndarray | None) -> np.ndarray:
@@ -313,10 +363,10 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
     columns = np.zeros((n_time, coef.shape[0]))
     if components.n_components:
         omega_e = encounter_frequency(components, speed_m_s)
-        for c0 in range(0, coef.shape[0], PHASOR_GROUP):
-            group = coef[c0 : c0 + PHASOR_GROUP]
-            _phasor_sums(omega_e, components.amplitude, components.phase, np.ascontiguousarray(group.real),
-                         np.ascontiguousarray(group.imag), h, 2 * first_step, columns, c0)
+        used = coef[: len(terms)]  # the padding columns stay zero
+        _block_sums(omega_e, components.amplitude, components.phase, np.ascontiguousarray(used.real),
+                    np.ascontiguousarray(used.imag), h, 2 * first_step, *_cached_basis(omega_e * h),
+                    columns[:, : len(terms)])
     if ramp_s > 0.0:
         # Only the rows inside the ramp (t < T_ramp, where r < 1) change.
         n_ramp = int(np.searchsorted(time, ramp_s))
