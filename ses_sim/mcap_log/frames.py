@@ -1,17 +1,19 @@
 """Protobuf ``foxglove.FrameTransform`` payloads of the frame groups.
 
 :func:`frame_transform_records` builds the Message records of a block of poses in
-bulk: a serialised template of the constant part (:func:`_frame_tail`) is patched
-with each record's timestamp varints and doubles. :func:`_frame_descriptor_set` is
+bulk (a numba loop, :func:`_pack_frame_records`): a serialised template of the
+constant part (:func:`_frame_tail`) is copied after each record's timestamp varints
+and patched with its doubles. :func:`_frame_descriptor_set` is
 the channel's ``protobuf`` schema.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from mcap.opcode import Opcode
 
-from .records import _MSG_HEAD, _MSG_HEAD_DTYPE
+from .records import _MSG_HEAD
 
 __all__ = ["FRAME_SCHEMA_NAME", "POSE_FIELDS", "frame_transform_records"]
 
@@ -25,12 +27,12 @@ POSE_FIELDS = ("tx", "ty", "tz", "qx", "qy", "qz", "qw")
 # x, y, z, w = 1..4, doubles); Timestamp seconds = 1, nanos = 2 (varints).
 _PB_TIMESTAMP, _PB_SECONDS, _PB_NANOS = 0x0A, 0x08, 0x10
 _PB_DOUBLE_TAGS = (0x09, 0x11, 0x19, 0x21)
-# Varint widths kept for the timestamp: 5 bytes hold 2**35 s (1089 years) and any
-# nanos < 1e9.
-_VARINT_MAX = 5
+_MESSAGE = int(Opcode.MESSAGE)  # a plain int: a constant in the numba loop
+# Timestamps are limited to 2**35 s (1089 years): a varint of 5 bytes at most.
 _MAX_SECONDS = 1 << 35
-# A varint needs k + 1 bytes from 2**(7 k) on.
-_VARINT_LIMITS = np.array([1 << (7 * k) for k in range(1, _VARINT_MAX)], dtype=np.uint64)
+# The widest timestamp field: its tag and length, and tag and varint of seconds and of
+# nanos (5 bytes each).
+_TIMESTAMP_MAX = 2 + 2 * (1 + 5)
 
 
 def _frame_tail(parent: str, child: str) -> np.ndarray:
@@ -66,23 +68,60 @@ def _frame_tail(parent: str, child: str) -> np.ndarray:
     return tail
 
 
-def _varint_bytes(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Protobuf varint encoding of non-negative integers below 2**35.
+@numba.njit(cache=True)
+def _put_varint(out: np.ndarray, at: int, value: int) -> int:
+    """Write ``value`` (>= 0) as a protobuf varint at ``out[at]``; returns the end."""
+    while value >= 0x80:
+        out[at] = (value & 0x7F) | 0x80  # low 7 bits, more to come
+        value >>= 7
+        at += 1
+    out[at] = value
+    return at + 1
 
-    Returns
-    -------
-    (numpy.ndarray, numpy.ndarray)
-        ``(n, _VARINT_MAX)`` uint8 bytes (valid up to each row's length) and the
-        ``(n,)`` minimal lengths [bytes].
+
+@numba.njit(cache=True)
+def _pack_frame_records(out: np.ndarray, ends: np.ndarray, channel_id: int, first_sequence: int,
+                        seconds: np.ndarray, nanos: np.ndarray, time_bytes: np.ndarray,
+                        value_bytes: np.ndarray, tail: np.ndarray, value_at: np.ndarray) -> int:
+    """Write the records of :func:`frame_transform_records` one after the other into ``out``.
+
+    The records differ in size only by the timestamp varints, so they are written in
+    one pass, byte by byte (numpy would lay them out at their widest and compact
+    them with a mask: twice the time). Returns the bytes written; ``ends`` gets the
+    end offset of each record.
     """
-    v = values.astype(np.uint64)
-    length = 1 + np.searchsorted(_VARINT_LIMITS, v, side="right")
-    out = np.empty((v.size, _VARINT_MAX), dtype=np.uint8)
-    for k in range(_VARINT_MAX):
-        # Low 7 bits of the group, and the continuation bit on all but the last.
-        out[:, k] = (v >> np.uint64(7 * k)).astype(np.uint8) & 0x7F
-        out[:, k] |= (length > k + 1).astype(np.uint8) << 7
-    return out, length
+    p = 0
+    for i in range(seconds.size):
+        # The timestamp first, as its size sets the record length; proto3 leaves zero
+        # scalars out, as the reference serializer does.
+        q = p + _MSG_HEAD + 2
+        if seconds[i]:
+            out[q] = _PB_SECONDS
+            q = _put_varint(out, q + 1, seconds[i])
+        if nanos[i]:
+            out[q] = _PB_NANOS
+            q = _put_varint(out, q + 1, nanos[i])
+        length = q + tail.size - p - 9  # the record after its opcode and length
+        sequence = (first_sequence + i) & 0xFFFFFFFF
+        out[p] = _MESSAGE
+        for k in range(8):
+            out[p + 1 + k] = (length >> (8 * k)) & 0xFF
+            out[p + 15 + k] = time_bytes[i, k]  # log time
+            out[p + 23 + k] = time_bytes[i, k]  # publish time
+        for k in range(2):
+            out[p + 9 + k] = (channel_id >> (8 * k)) & 0xFF
+        for k in range(4):
+            out[p + 11 + k] = (sequence >> (8 * k)) & 0xFF
+        out[p + _MSG_HEAD] = _PB_TIMESTAMP
+        out[p + _MSG_HEAD + 1] = q - (p + _MSG_HEAD + 2)
+        for k in range(tail.size):
+            out[q + k] = tail[k]
+        for f in range(value_at.size):
+            for k in range(8):
+                out[q + value_at[f] + k] = value_bytes[i, 8 * f + k]
+        p = q + tail.size
+        ends[i] = p
+    return p
 
 
 def frame_transform_records(
@@ -122,53 +161,18 @@ def frame_transform_records(
         record [bytes] (the timestamp varints make the records differ in size).
     """
     n = log_time_ns.size
-    seconds, nanos = np.divmod(log_time_ns.astype(np.uint64), np.uint64(1_000_000_000))
-    s_bytes, s_len = _varint_bytes(seconds)
-    n_bytes, n_len = _varint_bytes(nanos)
-    # proto3 leaves zero scalars out, as the reference serializer does.
-    s_len[seconds == 0] = 0
-    n_len[nanos == 0] = 0
-    ts_len = (s_len > 0) * (1 + s_len) + (n_len > 0) * (1 + n_len)
+    times = np.ascontiguousarray(log_time_ns, dtype="<u8")
+    seconds, nanos = np.divmod(times, np.uint64(1_000_000_000))
     tail = _frame_tail(parent, child)
-    payload = 2 + ts_len + tail.dtype.itemsize
-
-    # Every record is laid out at its widest in one row of bytes; a mask then drops
-    # the varint bytes a record does not use, and boolean indexing concatenates the
-    # rows. Columns: message head, timestamp head (2), seconds tag and varint,
-    # nanos tag and varint, tail.
-    c_ts = _MSG_HEAD
-    c_s = c_ts + 3
-    c_n = c_s + _VARINT_MAX + 1
-    c_tail = c_n + _VARINT_MAX
-    width = c_tail + tail.dtype.itemsize
-    rows = np.empty((n, width), dtype=np.uint8)
-    rows[:, c_tail:] = tail.reshape(1).view(np.uint8)
-    head = np.empty(n, dtype=_MSG_HEAD_DTYPE)
-    head["opcode"] = Opcode.MESSAGE
-    head["length"] = _MSG_HEAD - 9 + payload
-    head["channel_id"] = channel_id
-    head["sequence"] = np.arange(n, dtype=np.uint64) + first_sequence
-    head["log_time"] = log_time_ns
-    head["publish_time"] = log_time_ns
-    rows[:, :c_ts] = head.view(np.uint8).reshape(n, _MSG_HEAD)
-    rows[:, c_ts] = _PB_TIMESTAMP
-    rows[:, c_ts + 1] = ts_len
-    rows[:, c_s - 1] = _PB_SECONDS
-    rows[:, c_s : c_s + _VARINT_MAX] = s_bytes
-    rows[:, c_n - 1] = _PB_NANOS
-    rows[:, c_n : c_n + _VARINT_MAX] = n_bytes
+    value_at = np.array([tail.dtype.fields[f][1] for f in POSE_FIELDS], dtype=np.int64)
     values = np.concatenate([translation, quaternion], axis=1).astype("<f8")
-    for i, f in enumerate(POSE_FIELDS):
-        at = c_tail + tail.dtype.fields[f][1]
-        rows[:, at : at + 8] = values[:, i : i + 1].view(np.uint8)
-
-    col = np.arange(_VARINT_MAX)
-    keep = np.ones((n, width), dtype=bool)
-    keep[:, c_s - 1] = s_len > 0
-    keep[:, c_s : c_s + _VARINT_MAX] = col < s_len[:, None]
-    keep[:, c_n - 1] = n_len > 0
-    keep[:, c_n : c_n + _VARINT_MAX] = col < n_len[:, None]
-    return rows[keep].tobytes(), np.cumsum(_MSG_HEAD + payload, dtype=np.uint64)
+    out = np.empty(n * (_MSG_HEAD + _TIMESTAMP_MAX + tail.dtype.itemsize), dtype=np.uint8)
+    ends = np.empty(n, dtype=np.uint64)
+    size = _pack_frame_records(out, ends, channel_id, first_sequence, seconds.astype(np.int64),
+                               nanos.astype(np.int64), times.view(np.uint8).reshape(n, 8),
+                               values.view(np.uint8).reshape(n, 8 * len(POSE_FIELDS)),
+                               tail.reshape(1).view(np.uint8), value_at)
+    return out[:size].tobytes(), ends
 
 
 def _frame_descriptor_set() -> bytes:

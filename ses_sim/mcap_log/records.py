@@ -3,7 +3,8 @@ layout, and the record codec shared by :mod:`.writer` and :mod:`.reader`.
 
 Records other than messages are serialised and parsed with the record classes of the
 ``mcap`` package (:func:`_serialise`, :func:`_parse`); message records are laid out as
-numpy structured arrays (:func:`_record_dtype`), message indexes are built with numpy
+numpy structured arrays (:func:`_record_dtype`) and built in bulk as rows of bytes
+(:func:`_float64_records`), message indexes are built with numpy
 (:func:`_message_index`), and a chunk is decompressed and checked against its size
 and CRC (:func:`_chunk_records`).
 """
@@ -86,6 +87,53 @@ def _record_dtype(n_channels: int) -> np.dtype:
             ("data", "<f8", (n_channels,)),
         ]
     )
+
+
+def _float64_records(channel_id: int, first_sequence: int, log_time: np.ndarray,
+                     values: np.ndarray) -> np.ndarray:
+    """MCAP Message records of Float64MultiArrays, laid out as :func:`_record_dtype`.
+
+    Built as one ``(n, itemsize)`` array of bytes, a column range per field: the
+    constant head and CDR header broadcast from a one-record template, the sequence,
+    the times and the values copied in as bytes. Several times faster than filling
+    the fields of a structured array (its unaligned field assignments go element by
+    element), and the same bytes.
+
+    Parameters
+    ----------
+    channel_id : int
+        MCAP channel id of the records.
+    first_sequence : int
+        Sequence number of the first record (stored modulo 2**32).
+    log_time : numpy.ndarray
+        ``(n,)`` uint64 log times [ns], also the publish times.
+    values : numpy.ndarray
+        ``(n, c)`` float64 elements of each array.
+
+    Returns
+    -------
+    numpy.ndarray
+        The ``n`` records back to back, uint8, ``n * _record_dtype(c).itemsize`` bytes.
+    """
+    n, n_channels = values.shape
+    dtype = _record_dtype(n_channels)
+    template = np.zeros(1, dtype=dtype)
+    template["opcode"] = Opcode.MESSAGE
+    template["length"] = dtype.itemsize - 9
+    template["channel_id"] = channel_id
+    template["cdr"] = (_CDR_LE, 0, 0, n_channels, 0)
+    data_at = dtype.fields["data"][1]
+    out = np.empty((n, dtype.itemsize), dtype=np.uint8)
+    out[:, :data_at] = template.view(np.uint8)[:data_at]
+    sequence = (np.arange(n, dtype=np.uint64) + np.uint64(first_sequence)).astype("<u4")
+    at = dtype.fields["sequence"][1]
+    out[:, at : at + 4] = sequence.view(np.uint8).reshape(n, 4)
+    times = np.ascontiguousarray(log_time, dtype="<u8").view(np.uint8).reshape(n, 8)
+    for field in ("log_time", "publish_time"):
+        at = dtype.fields[field][1]
+        out[:, at : at + 8] = times
+    out[:, data_at:] = np.ascontiguousarray(values, dtype="<f8").view(np.uint8).reshape(n, 8 * n_channels)
+    return out.reshape(-1)
 
 
 def _serialise(record) -> bytes:

@@ -32,12 +32,12 @@ from mcap.records import (
 
 from .frames import FRAME_SCHEMA_NAME, _MAX_SECONDS, _frame_descriptor_set, frame_transform_records
 from .records import (
-    _CDR_LE,
     LIBRARY,
     MAGIC,
     SCHEMA_NAME,
     SCHEMA_TEXT,
     TOPIC_PREFIX,
+    _float64_records,
     _message_index,
     _record_dtype,
     _serialise,
@@ -246,17 +246,9 @@ class LogWriter:
         n = log_time.size
         if n == 0:
             return
-        rec = np.empty(n, dtype=dtype)
-        rec["opcode"] = Opcode.MESSAGE
-        rec["length"] = dtype.itemsize - 9
-        rec["channel_id"] = self._ids[group]
-        rec["sequence"] = np.arange(n, dtype=np.uint64) + self._sequence[group]
-        rec["log_time"] = log_time
-        rec["publish_time"] = log_time
-        rec["cdr"] = (_CDR_LE, 0, 0, n_channels, 0)
-        rec["data"] = values
+        data = _float64_records(self._ids[group], self._sequence[group], log_time, values)
         ends = np.arange(1, n + 1, dtype=np.uint64) * np.uint64(dtype.itemsize)
-        self._append(group, log_time, rec.tobytes(), ends)
+        self._append(group, log_time, data, ends)
 
     def write_frames(
         self,
@@ -296,7 +288,7 @@ class LogWriter:
         )
         self._append(group, log_time, data, ends)
 
-    def _append(self, group: str, log_time: np.ndarray, data: bytes, ends: np.ndarray) -> None:
+    def _append(self, group: str, log_time: np.ndarray, data: bytes | np.ndarray, ends: np.ndarray) -> None:
         """Add message records to the pending chunk, writing chunks as they fill.
 
         Parameters
@@ -305,8 +297,8 @@ class LogWriter:
             Group of the records.
         log_time : numpy.ndarray
             ``(n,)`` log times [ns].
-        data : bytes
-            The ``n`` records back to back.
+        data : bytes or numpy.ndarray
+            The ``n`` records back to back (bytes, or uint8).
         ends : numpy.ndarray
             ``(n,)`` uint64 end offset of each record in ``data`` [bytes].
         """
