@@ -30,7 +30,7 @@ def memory_history_sum(kernel_half: np.ndarray, velocity: np.ndarray, n: int, q:
     Parameters
     ----------
     kernel_half : K at lags ``m·dt/2``, shape (n_lag, n_dof, n_dof) [N/m/s, ...].
-    velocity : velocity history at the step points, shape (n_steps + 1, n_dof).
+    velocity : velocity history at the step points from step 0 of this call's numbering, shape (≥ n + 1, n_dof).
     n : index of the current step start.
     q : stage offset in half steps (0, 1 or 2).
     dt : time step [s].
@@ -64,6 +64,43 @@ def memory_history_sum(kernel_half: np.ndarray, velocity: np.ndarray, n: int, q:
                 out[i] -= 0.5 * dt * kernel_half[2 * (n - j_first) + q, i, k] * velocity[j_first, k]
 
 
+class VelocityHistory:
+    """The DOF velocity history the convolution reads, kept over the kernel's window only.
+
+    ``rows`` holds steps ``base`` on; a run calls :meth:`make_room` before each chunk and
+    passes step numbers less ``base`` to ``integrate_steps``. The memory then grows with
+    the chunk and the kernel window, not with the run (a 3-hour run at 5 ms stored
+    35 MB of velocities). ``base`` stays a multiple of ``log_every``, so the log
+    samples fall on the same steps, and at least the window behind the chunk's first
+    step, so the history sums are the same bit for bit.
+
+    Parameters
+    ----------
+    n_dof : velocities per step.
+    window_steps : steps the history sums reach back (``(n_lag − 1) // 2`` of the kernel).
+    chunk_steps : the most steps of one call.
+    log_every : steps per logged sample.
+    """
+
+    def __init__(self, n_dof: int, window_steps: int, chunk_steps: int, log_every: int) -> None:
+        self.window_steps = int(window_steps)
+        self.log_every = int(log_every)
+        self.rows = np.zeros((self.window_steps + self.log_every + int(chunk_steps) + 1, n_dof))
+        self.base = 0
+
+    def make_room(self, n_first: int, n_steps: int) -> int:
+        """Slide the rows so that steps ``n_first − window`` to ``n_first + n_steps`` fit; returns ``base``."""
+        if n_first + n_steps - self.base < self.rows.shape[0]:
+            return self.base
+        base = max(0, (n_first - self.window_steps) // self.log_every * self.log_every)
+        kept = n_first + 1 - base
+        self.rows[:kept] = self.rows[base - self.base:n_first + 1 - self.base]
+        self.base = base
+        if n_first + n_steps - base >= self.rows.shape[0]:
+            raise ValueError(f"VelocityHistory: {n_steps} steps are more than the chunk it was made for")
+        return base
+
+
 def integrate_steps(
     y: np.ndarray,
     n_first: int,
@@ -90,7 +127,8 @@ def integrate_steps(
     waves : wave table rows at half steps from step ``n_first`` on: row
         ``2 (n − n_first) + q`` at ``t_n + q dt/2``.
     kernel_half : kernel at half-step lags (shape (1, n_dof, n_dof) of zeros: no memory).
-    velocity : velocity history (rows up to ``n_first`` filled; this call fills more).
+    velocity : velocity history (rows up to ``n_first`` filled, reaching back over the kernel window;
+        this call fills more): :attr:`VelocityHistory.rows`.
     radiation_ss : state-space radiation system matrix (the radiation subsystem).
     P : packed parameters of the layout.
     log_every : log the output row at the start of every ``log_every``-th step.

@@ -26,7 +26,7 @@ from .config import Vessel, resolved_toml, vessel_from_toml, vessel_toml_text
 from .equilibrium import Equilibrium, equilibrium_of, static_stiffness
 from .errors import ConfigError
 from .hull import HullHydrodynamics, attach_hydrodynamics, load_hull_hydrodynamics, read_hull_data
-from .integrator import STATUS_FIRST_LIMIT, STATUS_NOT_FINITE, STATUS_OK
+from .integrator import STATUS_FIRST_LIMIT, STATUS_NOT_FINITE, STATUS_OK, VelocityHistory
 from .log_channels import RunLogWriter, SealGeometry
 from .mcap_log import read_metadata
 from .summary import RunningStatistics
@@ -34,7 +34,8 @@ from .waves import (CHUNK_STEP_MULTIPLE, WaveComponents, column_coefficients, de
                     encounter_frequency, energy_share_below, irregular, sea_from_record, sea_record, wave_table)
 
 
-#: the most steps a run may take (its velocity history is 16 bytes a step)
+#: the most steps a run may take (checked before anything is allocated; its 100 Hz log
+#: alone would be tens of GB)
 MAX_STEPS = 5e7
 
 
@@ -209,18 +210,18 @@ def simulate(
     y = np.concatenate([equilibrium.state(), np.zeros(radiation_ss.shape[0] - layout.n_dof)])
     y[layout.state("heave")] = options.initial_heave_m
     y[layout.state("pitch")] = options.initial_pitch_rad
-    velocity = np.zeros((n_steps + 1, layout.n_dof))
     # compile (or load from numba's cache) the stepper now, so that the integration
     # timing of a first run is not its compile time: zero steps, nothing logged
     integrate_steps = model.code.integrate_steps
-    integrate_steps(y.copy(), 0, 0, dt, np.zeros((1, max(len(layout.wave_terms), 1))), kernel_half, velocity,
-                    radiation_ss, model.params, 1, np.empty((1, layout.n_out)), False)
+    integrate_steps(y.copy(), 0, 0, dt, np.zeros((1, max(len(layout.wave_terms), 1))), kernel_half,
+                    np.zeros((1, layout.n_dof)), radiation_ss, model.params, 1, np.empty((1, layout.n_out)), False)
     # the wave table is made chunk by chunk as the integration goes (memory bounded by
     # the chunk); chunks start on the table's re-evaluation rows and on log samples
     multiple = math.lcm(log_every, CHUNK_STEP_MULTIPLE)
     chunk_steps = min(max(1, round(min(options.chunk_s, options.duration_s) / dt / multiple)),
                       -(-n_steps // multiple)) * multiple
     chunk_rows = np.empty((chunk_steps // log_every + 1, layout.n_out))
+    velocity = VelocityHistory(layout.n_dof, (kernel_half.shape[0] - 1) // 2, chunk_steps, log_every)
     # the table's coefficients of each component in each column: the same for every chunk;
     # a run of no more than a quarter of TABLE_CACHE_BYTES keeps its chunks for the next run
     # of the same table (a study's cases that differ only in the craft)
@@ -254,8 +255,9 @@ def simulate(
             waves = _wave_chunk(table_key, sea, speed, dt, n_done, n_last - n_done, layout.wave_terms, excitation,
                                 options.ramp_s, coefficients)
             t_waves = _time.perf_counter()
+            base = velocity.make_room(n_done, n_last - n_done)
             status, steps, logged = integrate_steps(
-                y, n_done, n_last, dt, waves, kernel_half, velocity, radiation_ss, model.params,
+                y, n_done - base, n_last - base, dt, waves, kernel_half, velocity.rows, radiation_ss, model.params,
                 log_every, chunk_rows, n_last == n_steps,
             )
             t_integrated = _time.perf_counter()

@@ -383,11 +383,13 @@ def test_chunked_table_is_the_whole_table_bit_for_bit():
         waves.wave_table(comps, 12.0, 0.01, 10, TERMS, exc, 9.0, first_step=step + 1)
 
 
-def test_run_record_does_not_depend_on_the_chunk_length():
-    from ses_sim.config import load_vessel
+@pytest.mark.parametrize("radiation", ["state-space", "convolution"])
+def test_run_record_does_not_depend_on_the_chunk_length(radiation):
+    """Nor on the velocity history sliding under the 20 s kernel window (the convolution, chunks of 1 s)."""
+    from ses_sim.config import load_vessel, with_value
     from ses_sim.run import RunOptions, irregular_head_sea, simulate
 
-    vessel = load_vessel("ses35")
+    vessel = with_value(load_vessel("ses35"), "hydro.radiation", radiation, "test")
     sea = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=2, options=RunOptions(duration_s=30.0))
     one = simulate(vessel, sea, RunOptions(duration_s=30.0, chunk_s=100.0, progress=False)).traces
     many = simulate(vessel, sea, RunOptions(duration_s=30.0, chunk_s=1.0, progress=False)).traces
