@@ -8,28 +8,50 @@ as the run goes). A child process is timed from its start: imports, setup
 integration and logging; its peak RSS is read from the OS. A second case in the same
 child, differing only in the sea's seed, shows what the setup cache saves.
 
+Then, side by side in one process (a third child), the run's log writer and wave
+table against those of a baseline commit (``--baseline``, by default the commit before
+issue 8 sped them up), loaded from git: the log the first case wrote, read back and
+written again by both writers (and by the current one at other zstd levels), and
+chunks of the case's wave table made by both; the outputs are compared (the logs read
+back bit for bit, the tables to the sum of |a C| of each column).
+
 Goals: 3-hour sea state end to end ≤ 5 s on one core; peak RSS ≤ 400 MB; setup of
 a cached case ≤ 0.1 s. Results: ``benchmarks/results/bench_long.{json,md}``.
 
 Usage::
 
-    PYTHONPATH=. python benchmarks/bench_long.py        # about 30 s
+    PYTHONPATH=. python benchmarks/bench_long.py        # about 2 minutes
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import importlib.util
+import inspect
+import io
 import json
+import math
 import os
 import subprocess
 import sys
+import tarfile
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 RESULTS = Path(__file__).parent / "results"
 DURATION_S = 10800.0
 GOALS = {"end_to_end_s": 5.0, "peak_rss_mb": 400.0, "cached_setup_s": 0.1}
+#: the commit before issue 8's log writer and wave table changes: the side-by-side baseline
+BASELINE = "e18273e"
+#: zstd levels of the current writer measured beside its default
+LEVELS = (1, -1, -3)
+ROUNDS = 3  #: interleaved rounds of the side-by-side timings (the minimum quoted)
+LOG_BLOCK = 1024  #: samples per write_block call: a 2048-step chunk at 100 Hz, as the run loop writes them
+TABLE_CHUNKS = 40  #: wave-table chunks timed, spread over the run
+REPO = Path(__file__).resolve().parents[1]
 
 CHILD = r"""
 import json, resource, sys, time
@@ -58,7 +80,7 @@ print(json.dumps({"import_s": t_import, "cases": phases,
 """
 
 
-def run(duration_s: float) -> dict:
+def run(duration_s: float, baseline: str) -> dict:
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     with tempfile.TemporaryDirectory() as tmp:
         # warm the compile cache and the fit cache first: a run after the first on a machine
@@ -67,10 +89,160 @@ def run(duration_s: float) -> dict:
         p = subprocess.run([sys.executable, "-c", CHILD, str(duration_s), tmp], check=True, env=env,
                            capture_output=True, text=True)
         wall = time.perf_counter() - t0
-    child = json.loads(p.stdout.strip().splitlines()[-1])
+        child = json.loads(p.stdout.strip().splitlines()[-1])
+        ab = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--side-by-side", f"{tmp}/case1.mcap",
+                             "--baseline", baseline, "--duration", str(duration_s)], env=env, capture_output=True,
+                            text=True)
+        if ab.returncode != 0:
+            raise RuntimeError(f"side-by-side child failed:\n{ab.stderr}")
+    child["side_by_side"] = json.loads(ab.stdout.strip().splitlines()[-1])
     child["process_wall_s"] = wall
     child["duration_s"] = duration_s
     return child
+
+
+# --------------------------------------------------------------------------- side by side
+def baseline_modules(commit: str, tmp: Path):
+    """The baseline commit's ``ses_sim.mcap_log`` package and ``ses_sim/waves/table.py``, from git.
+
+    The log package is imported as the top-level ``baseline_mcap_log`` (its imports are
+    its own and absolute ``ses_sim`` ones); the table module as
+    ``ses_sim.waves.baseline_table``, so that its relative imports find today's
+    components (unchanged) and numba can cache it.
+    """
+    def git(*args: str) -> bytes:
+        return subprocess.run(["git", *args], cwd=REPO, capture_output=True, check=True).stdout
+
+    with tarfile.open(fileobj=io.BytesIO(git("archive", "--format=tar", commit, "ses_sim/mcap_log"))) as tar:
+        tar.extractall(tmp, filter="data")
+    (tmp / "ses_sim" / "mcap_log").rename(tmp / "baseline_mcap_log")
+    sys.path.insert(0, str(tmp))
+    mcap_log = importlib.import_module("baseline_mcap_log")
+    table_path = tmp / "baseline_table.py"
+    table_path.write_bytes(git("show", f"{commit}:ses_sim/waves/table.py"))
+    name = "ses_sim.waves.baseline_table"
+    spec = importlib.util.spec_from_file_location(name, table_path)
+    table = importlib.util.module_from_spec(spec)
+    sys.modules[name] = table
+    spec.loader.exec_module(table)
+    return mcap_log, table
+
+
+@contextmanager
+def log_writer_class(cls):
+    """:class:`ses_sim.log_channels.RunLogWriter` writing through ``cls`` instead of today's LogWriter."""
+    import ses_sim.log_channels as log_channels
+
+    saved = log_channels.LogWriter
+    log_channels.LogWriter = cls
+    try:
+        yield
+    finally:
+        log_channels.LogWriter = saved
+
+
+def timed(fn) -> float:
+    """Wall time [s] of one call of ``fn``."""
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def side_by_side(log_path: str, baseline: str, duration_s: float) -> dict:
+    """Child: the baseline's and today's log writer and wave table on the case's own data, interleaved."""
+    import numpy as np
+
+    from ses_sim import load_vessel
+    from ses_sim.config import with_value
+    from ses_sim.equilibrium import equilibrium_of
+    from ses_sim.hull import attach_hydrodynamics, load_hull_hydrodynamics
+    from ses_sim.log_channels import RunLogWriter, SealGeometry
+    from ses_sim.mcap_log import LogWriter, read_log
+    from ses_sim.run import RunOptions, irregular_head_sea
+    from ses_sim.summary import RunningStatistics
+    from ses_sim.waves import CHUNK_STEP_MULTIPLE, column_coefficients, wave_table
+
+    vessel = with_value(load_vessel("ses35"), "hull.keel_emergence", "report", "bench")
+    options = RunOptions(duration_s=duration_s, progress=False, keep_traces=False)
+    equilibrium = equilibrium_of(vessel)
+    layout = equilibrium.model.layout
+    out: dict = {"baseline": baseline}
+    with tempfile.TemporaryDirectory() as tmp_name:
+        tmp = Path(tmp_name)
+        old_log, old_table = baseline_modules(baseline, tmp)
+
+        # the log: the case's rows, written again as the run loop writes them
+        logged = read_log(log_path, groups=["scalars"])
+        rows = np.stack([logged[c].values for c in layout.channel_names], axis=1)
+        t = logged.time.values
+        seals = SealGeometry.from_vessel(vessel)
+
+        def writer(cls, level: int, path: Path):
+            def write() -> None:
+                make = lambda *a, **k: cls(*a, compression_level=level, **k)  # noqa: E731
+                with log_writer_class(make), RunLogWriter(path, {"run": {"bench": "bench_long"}}, seals,
+                                                          layout.channels, options.log_rate_hz) as w:
+                    for k in range(0, t.size, LOG_BLOCK):
+                        w.write_block(t[k : k + LOG_BLOCK], rows[k : k + LOG_BLOCK])
+                        w.write_diagnostics(float(t[min(k + LOG_BLOCK, t.size) - 1]), 0.003, 2 * LOG_BLOCK,
+                                            LOG_BLOCK / options.log_rate_hz)
+            return write
+
+        default = inspect.signature(LogWriter).parameters["compression_level"].default
+        cases = {"baseline": (old_log.LogWriter, 1)} | {
+            f"current, zstd {lv}{' (default)' if lv == default else ''}": (LogWriter, lv) for lv in LEVELS}
+        paths = {label: tmp / f"{i}.mcap" for i, label in enumerate(cases)}
+        best = {label: math.inf for label in cases}
+        for _ in range(ROUNDS):
+            for label, (cls, level) in cases.items():
+                best[label] = min(best[label], timed(writer(cls, level, paths[label])))
+        # the run's summary statistics, which the run counts in its logging phase
+        def statistics() -> None:
+            accumulated = RunningStatistics(layout.channel_names, after_s=options.ramp_s)
+            for k in range(0, t.size, LOG_BLOCK):
+                accumulated.update(t[k : k + LOG_BLOCK], rows[k : k + LOG_BLOCK])
+
+        out["statistics_s"] = min(timed(statistics) for _ in range(ROUNDS))
+
+        # every channel, the seal outlines and the poses, their attributes and times, bit for bit (not the
+        # diagnostics: they hold the writer's own wall time)
+        def read(path: Path):
+            return read_log(path, groups=["scalars", "seal_shape"], poses=True)
+
+        reference = read(paths["baseline"])
+        out["log"] = {"samples": int(t.size), "block": LOG_BLOCK, "rounds": ROUNDS, "cases": {
+            label: {"write_s": best[label], "mb": paths[label].stat().st_size / 1e6,
+                    "reads_back_equal": bool(read(paths[label]).identical(reference))}
+            for label in cases}}
+
+        # the wave table: chunks of the case's own (seed 1), the run's columns and excitation
+        sea = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=1, options=options)
+        hydro = load_hull_hydrodynamics(vessel, equilibrium)
+        _, _, _, excitation = attach_hydrodynamics(equilibrium.model, hydro, sea, options.dt_s, memory=True)
+        terms = layout.wave_terms
+        coef = column_coefficients(sea, terms, excitation)
+        scale = np.abs(sea.amplitude * coef[: len(terms)]).sum(axis=1)
+        n_steps = int(round(duration_s / options.dt_s))
+        chunk = 8 * CHUNK_STEP_MULTIPLE  # the run's 10 s chunk at 5 ms
+        starts = np.linspace(0, n_steps - chunk, TABLE_CHUNKS) // CHUNK_STEP_MULTIPLE * CHUNK_STEP_MULTIPLE
+        makers = {"baseline": old_table.wave_table, "current": wave_table}
+        args = (sea, vessel.speed_m_s, options.dt_s, chunk, terms, excitation, options.ramp_s)
+        for make in makers.values():
+            make(*args, first_step=0, coefficients=coef)  # compile, and the current one's basis
+        spent = {label: 0.0 for label in makers}
+        worst = 0.0
+        for first in starts.astype(int):
+            tables = {}
+            for label, make in makers.items():
+                t0 = time.perf_counter()
+                tables[label] = make(*args, first_step=first, coefficients=coef).columns
+                spent[label] += time.perf_counter() - t0  # the table is kept: not timed()
+            diff = np.abs(tables["current"] - tables["baseline"])[:, : len(terms)].max(axis=0) / scale
+            worst = max(worst, float(diff.max()))
+        out["table"] = {"chunks": TABLE_CHUNKS, "chunk_steps": chunk, "n_components": int(sea.n_components),
+                        "columns": len(terms), "worst_difference_of_sum_abs": worst,
+                        **{f"{label}_ms_per_chunk": 1e3 * v / TABLE_CHUNKS for label, v in spent.items()}}
+    return out
 
 
 def render(r: dict) -> str:
@@ -105,14 +277,45 @@ def render(r: dict) -> str:
         "|---|---|---|---|",
         *[f"| {k} | ≤ {GOALS[k]:g} | {met[k]:.3g} | {'yes' if met[k] <= GOALS[k] else 'no'} |" for k in GOALS],
     ]
+    ab = r["side_by_side"]
+    log, table = ab["log"], ab["table"]
+    base = log["cases"]["baseline"]
+    lines += [
+        "",
+        f"## Side by side with commit {ab['baseline']} (same process, interleaved)",
+        "",
+        f"The first case's log ({log['samples']} samples) read back and written again as the run loop writes it "
+        f"({log['block']} samples a call), by the baseline's writer and by today's at zstd levels "
+        f"{', '.join(str(lv) for lv in LEVELS)}; minimum of {log['rounds']} interleaved rounds.",
+        "",
+        "| writer | write [s] | / baseline | file [MB] | / baseline | reads back as the baseline's, bit for bit |",
+        "|---|---|---|---|---|---|",
+        *[f"| {label} | {c['write_s']:.2f} | ×{c['write_s'] / base['write_s']:.2f} | {c['mb']:.0f} | "
+          f"×{c['mb'] / base['mb']:.3f} | {'yes' if c['reads_back_equal'] else '**no**'} |"
+          for label, c in log["cases"].items()],
+        "",
+        f"The run's summary statistics (`summary.RunningStatistics.update`), which the run counts in its logging "
+        f"phase, take {ab['statistics_s']:.2f} s on the same rows and blocks.",
+        "",
+        f"Wave table: {table['chunks']} chunks of {table['chunk_steps']} steps spread over the run "
+        f"({table['n_components']} components, {table['columns']} columns, the run's excitation): "
+        f"baseline {table['baseline_ms_per_chunk']:.2f} ms, current {table['current_ms_per_chunk']:.2f} ms a chunk "
+        f"(**×{table['baseline_ms_per_chunk'] / table['current_ms_per_chunk']:.2f}**); the columns differ by at most "
+        f"{table['worst_difference_of_sum_abs']:.1e} of each column's Σ|a C|.",
+    ]
     return "\n".join(lines) + "\n"
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=DURATION_S, help="simulated time [s]")
+    ap.add_argument("--baseline", default=BASELINE, help="commit whose log writer and wave table are compared")
+    ap.add_argument("--side-by-side", metavar="LOG", help=argparse.SUPPRESS)  # the third child
     args = ap.parse_args(argv)
-    r = run(args.duration)
+    if args.side_by_side:
+        print(json.dumps(side_by_side(args.side_by_side, args.baseline, args.duration)))
+        return
+    r = run(args.duration, args.baseline)
     r["goals"] = GOALS
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "bench_long.json").write_text(json.dumps(r, indent=1))
