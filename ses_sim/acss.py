@@ -223,9 +223,12 @@ def acss_linear_rao(model: AcssModel, omega_rad_s: np.ndarray) -> xr.Dataset:
     _, outputs = frequency_response(lin, omega, columns, impedance, positions)
     ds = xr.Dataset({ch.name: ("omega", outputs[:, i], {"units": f"{ch.units}/m", "long_name": ch.description})
                      for i, ch in enumerate(layout.channels)},
-                    coords={"omega": ("omega", omega, {"units": "rad/s", "long_name": "wave frequency"})},
-                    attrs={"model": "linear", "description": "the barge's time-loop equations linearised about "
-                           "rest, radiation from the coupled BEM data at each frequency"})
+                    coords={"omega": ("omega", omega, {"units": "rad/s", "long_name": "wave frequency"}),
+                            "omega_e": ("omega", omega, {"units": "rad/s", "long_name": "encounter frequency (zero "
+                                                         "speed: the wave frequency)"})},
+                    attrs={"model": "linear", "speed_kn": 0.0, "bem_omega_e_max": float(model.data.omega.max()),
+                           "description": "the barge's time-loop equations linearised about rest, radiation from the "
+                           "coupled BEM data at each frequency"})
     return split_complex(ds)
 
 
@@ -385,14 +388,7 @@ def run_acss(vessel: AcssVessel, sea: WaveComponents, duration_s: float, dt_s: f
         raise ConfigError(f"--dt: {dt_s:g} s is above what RK4 carries the barge's fastest mode with "
                           f"({dt_max:.3g} s: the deck against the inner water on the air spring): a smaller --dt")
     log_every = max(1, round(1.0 / (log_rate_hz * dt_s)))
-    try:
-        model = acss_model(data, dt_s, vessel.hydro.kernel_duration_s, c_d=vessel.walls.c_d)
-    except ValueError as err:   # kernels that do not decay within the window, a grid too coarse
-        raise HydroDataError(f"hydro.kernel_duration_s: {str(err).splitlines()[0]}") from None
-    if model.ogilvie.attrs["max_added_mass_error"] > OGILVIE_WARNING:
-        LOG.warning("the coupled kernels rebuild the BEM added mass to %.2f of a pair's scale only (worst pair): "
-                    "finer lid panels or fewer modes (ses-sim hydro inspect shows which)",
-                    model.ogilvie.attrs["max_added_mass_error"])
+    model = cached_acss_model(vessel, data, sha256, dt_s)
     check_acss_start(model, model.initial_state(initial))
     run = simulate_acss(model, duration_s, sea=sea, initial=initial, ramp_s=ramp_s, log_every=log_every)
     if log_path is not None:
@@ -409,6 +405,28 @@ def run_acss(vessel: AcssVessel, sea: WaveComponents, duration_s: float, dt_s: f
             "versions": package_versions(),
         })
     return run
+
+
+#: barge models made in this process, by the data's sha256, the modes kept, the time step, the kernel window
+#: and the walls' c_d
+_MODELS: dict[tuple, AcssModel] = {}
+
+
+def cached_acss_model(vessel: AcssVessel, data: xr.Dataset, sha256: str, dt_s: float) -> AcssModel:
+    """:func:`acss_model` of a vessel file's data, made once per process (the kernels of a
+    set of runs, e.g. an RAO set's cases, are the same)."""
+    key = (sha256, vessel.modes.model_dump_json(), float(dt_s), float(vessel.hydro.kernel_duration_s),
+           float(vessel.walls.c_d))
+    if key not in _MODELS:
+        try:
+            _MODELS[key] = acss_model(data, dt_s, vessel.hydro.kernel_duration_s, c_d=vessel.walls.c_d)
+        except ValueError as err:   # kernels that do not decay within the window, a grid too coarse
+            raise HydroDataError(f"hydro.kernel_duration_s: {str(err).splitlines()[0]}") from None
+        error = _MODELS[key].ogilvie.attrs["max_added_mass_error"]
+        if error > OGILVIE_WARNING:
+            LOG.warning("the coupled kernels rebuild the BEM added mass to %.2f of a pair's scale only (worst "
+                        "pair): finer lid panels or fewer modes (ses-sim hydro inspect shows which)", error)
+    return _MODELS[key]
 
 
 def acss_resolved_toml(vessel: AcssVessel) -> str:

@@ -111,6 +111,11 @@ class AcssVessel(_Strict):
         return AcssBarge(**self.barge.model_dump(), rho=env.rho_water_kg_m3, g=env.g_m_s2,
                          p_atm_pa=env.p_ambient_pa, kappa=env.kappa)
 
+    @property
+    def speed_m_s(self) -> float:
+        """Forward speed [m/s]: an air-cushion supported structure lies still."""
+        return 0.0
+
     def omega_rad_s(self) -> list[float]:
         """The BEM frequencies [rad/s]."""
         h = self.hydro

@@ -465,14 +465,23 @@ def _cmd_rao(args) -> int:
     import numpy as np
 
     from .hydro.complex_values import merge_complex
-    from .analysis.linear import linear_rao
-    from .analysis.plots import plot_raos, rao_table
-    from .analysis.rao import SETTLE_CHANNELS, RaoOptions, default_frequencies, rao_set, wave_frequency_of
+    from .analysis.plots import RAO_PANELS, barge_rao_panels, plot_raos, rao_table
+    from .analysis.rao import RaoOptions, default_frequencies, rao_set, settle_channels, wave_frequency_of
     from .config import load_vessel
     from .errors import ConfigError
 
     check_ranges(args, {**RAO_OPTION_RANGES, "--omega-e": (1e-3, 100.0), "--steepness": (1e-5, 0.44)})
-    vessel = _overridden(load_vessel(args.vessel), args)
+    barge = _is_acss(args.vessel)
+    if barge:
+        from .acss_config import load_acss
+
+        vessel = load_acss(args.vessel)
+        for option in ("speed_kn", "ride_control", "restoring", "keel_emergence", "water_response"):
+            if getattr(args, option) is not None:
+                raise ConfigError(f"--{option.replace('_', '-')}: {vessel.name} is an air-cushion supported "
+                                  "structure (zero speed, closed cushions): leave the option out")
+    else:
+        vessel = _overridden(load_vessel(args.vessel), args)
     prefix = args.out if args.out is not None else Path(f"{vessel.name}_rao")
     # the linear model alone and a whole set have their own names: neither replaces the other's
     stem = f"{prefix}_linear" if args.linear else f"{prefix}"
@@ -488,7 +497,7 @@ def _cmd_rao(args) -> int:
         omega = wave_frequency_of(np.linspace(lo, hi, args.n_omega), vessel.speed_m_s, g)
     else:
         omega = default_frequencies(vessel, args.n_omega)
-    linear_split = linear_rao(vessel, omega, above_data="tail")
+    linear_split = _barge_linear_rao(vessel, omega, args.dt) if barge else _ship_linear_rao(vessel, omega)
     linear = merge_complex(linear_split)
     td = None
     if args.linear:
@@ -500,19 +509,44 @@ def _cmd_rao(args) -> int:
         td_split.to_netcdf(paths["nc"])
         linear_split.to_netcdf(paths["nc"], mode="a", group="linear")
         td = merge_complex(td_split)
-    channels = ("heave", "pitch", "p_cushion", "p_bag", "acc_bow", "acc_cg", "acc_stern")
+    if barge:
+        cushions = vessel.structure().cushion_names
+        channels = ("heave", "pitch", *(f"p_{c}" for c in cushions), "heave_acceleration")
+        panels, title = barge_rao_panels(cushions), f"{vessel.name}, head seas (zero speed)"
+    else:
+        channels = ("heave", "pitch", "p_cushion", "p_bag", "acc_bow", "acc_cg", "acc_stern")
+        panels, title = RAO_PANELS, f"{vessel.name} at {vessel.operation.speed_kn:g} kn, head seas"
     rao_table(td, linear, channels).to_csv(paths["csv"], index=False)
-    plot_raos(td, linear, paths["png"], f"{vessel.name} at {vessel.operation.speed_kn:g} kn, head seas")
+    plot_raos(td, linear, paths["png"], title, panels)
     if td is not None:
         failed = int((td.status != "completed").sum())
         unsettled = int((~td.settled & (td.status == "completed")).sum())
         print(f"{td.status.size} cases: {td.status.size - failed} completed, {failed} failed or stopped, "
-              f"{unsettled} not settled (first harmonics of {', '.join(SETTLE_CHANNELS)} still changing)")
+              f"{unsettled} not settled (first harmonics of {', '.join(settle_channels(vessel))} still changing)")
         for i in np.flatnonzero((td.status != "completed").values.ravel())[:5]:
             print(f"  {td.message.values.ravel()[i]}")
     print(f"written: {paths['nc']}" + ("" if args.linear else " (the linear model in its group 'linear')"))
     print(f"written: {paths['csv']}, {paths['png']}")
     return 0
+
+
+def _ship_linear_rao(vessel, omega):
+    from .analysis.linear import linear_rao
+
+    return linear_rao(vessel, omega, above_data="tail")
+
+
+def _barge_linear_rao(vessel, omega, dt_s: float):
+    """The barge's linear model at ``omega`` (within its data's frequencies: there are no assumed tails)."""
+    from .acss import acss_linear_rao, cached_acss_model, read_acss_data
+    from .errors import ConfigError
+
+    data, sha256 = read_acss_data(vessel)
+    lo, hi = float(data.omega.min()), float(data.omega.max())
+    if omega.min() < lo * (1 - 1e-9) or omega.max() > hi * (1 + 1e-9):
+        raise ConfigError(f"--omega-e: {omega.min():.3g}-{omega.max():.3g} rad/s is outside the coupled data's "
+                          f"{lo:.3g}-{hi:.3g} rad/s: give a range within it")
+    return acss_linear_rao(cached_acss_model(vessel, data, sha256, dt_s), omega)
 
 
 def _cmd_stats(args) -> int:

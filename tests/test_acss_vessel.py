@@ -5,7 +5,7 @@
 - ``ses-sim run acss-barge`` in a regular wave writes an MCAP log whose record is the
   vessel file and the sea, and whose heave and pitch are the frequency-domain model's;
   ``ses-sim replay`` makes its Rerun recording; a run does not import Capytaine;
-- bad input and the commands that take a ship only are refused in one line.
+- bad input and the ship's options of the commands are refused in one line.
 """
 
 from __future__ import annotations
@@ -131,9 +131,10 @@ def test_bad_vessel_files_are_refused_in_one_line(edit, expected, tmp_path):
     assert code == 2 and expected in err and "Traceback" not in err, err
 
 
-def test_ship_commands_refuse_the_barge_in_one_line(tmp_path):
-    code, _, err = ses_sim_cli("rao", "acss-barge", cwd=tmp_path)
-    assert code == 2 and "air-cushion supported structure" in err and "Traceback" not in err, err
+def test_ship_options_of_the_rao_command_are_refused_for_the_barge_in_one_line(tmp_path):
+    code, _, err = ses_sim_cli("rao", "acss-barge", "--linear", "--speed-kn", "10", cwd=tmp_path)
+    assert code == 2 and "--speed-kn" in err and "air-cushion supported structure" in err, err
+    assert len(err.strip().splitlines()) == 1 and not list(tmp_path.iterdir())
 
 
 def test_modes_switched_off_in_the_file_run_the_rigid_surface(tmp_path):

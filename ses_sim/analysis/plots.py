@@ -20,16 +20,28 @@ RAO_PANELS = (
 )
 
 
-def plot_raos(td: xr.Dataset | None, linear: xr.Dataset | None, path: str | Path, title: str) -> Path:
+def barge_rao_panels(cushions) -> tuple:
+    """:data:`RAO_PANELS` for a barge: heave, pitch, each cushion's pressure, the heave acceleration's peak
+    level and the mean heave."""
+    return (RAO_PANELS[:2] + tuple((f"p_{c}", "first", 1e-3, f"{c} excess pressure / ζa [kPa/m]") for c in cushions)
+            + (("heave_acceleration", "peak", 1.0, "heave acceleration, peak level / ζa [m/s²/m]"), RAO_PANELS[-1]))
+
+
+def plot_raos(td: xr.Dataset | None, linear: xr.Dataset | None, path: str | Path, title: str,
+              panels=RAO_PANELS) -> Path:
     """RAO panels against the encounter frequency: one curve per steepness kA, the linear model dashed.
 
     ``td`` and ``linear`` are :func:`ses_sim.analysis.rao.rao_set` and
-    :func:`ses_sim.analysis.linear.linear_rao` with complex values merged.
+    :func:`ses_sim.analysis.linear.linear_rao` (or :func:`ses_sim.acss.acss_linear_rao`) with
+    complex values merged; ``panels`` (at most 6) are (channel, "first" | "peak" | "mean",
+    scale, axis label).
     """
     fig = Figure(figsize=(11, 9), constrained_layout=True)
     FigureCanvasAgg(fig)
     axes = fig.subplots(3, 2).ravel()
-    for ax, (name, kind, scale, label) in zip(axes, RAO_PANELS):
+    for ax in axes[len(panels):]:
+        ax.set_visible(False)
+    for ax, (name, kind, scale, label) in zip(axes, panels):
         if td is not None and name in td:
             for ka in td.steepness.values:
                 case = td.sel(steepness=ka)
@@ -76,8 +88,8 @@ def rao_table(td: xr.Dataset | None, linear: xr.Dataset | None, channels):
                        "steepness": ka}
                 if "steepness" in ds.dims:
                     row.update(amplitude_m=float(case.amplitude), status=str(case.status.values),
-                               settled=bool(case.settled), closed_share_bow=float(case.closed_share_bow),
-                               closed_share_stern=float(case.closed_share_stern))
+                               settled=bool(case.settled))
+                    row.update({n: float(case[n]) for n in ds.data_vars if str(n).startswith("closed_share_")})
                 for name in channels:
                     if name not in ds:
                         continue
@@ -85,7 +97,7 @@ def rao_table(td: xr.Dataset | None, linear: xr.Dataset | None, channels):
                     units = ds[name].attrs.get("units", "")
                     row[f"{name}_abs [{units}]"] = abs(value)
                     row[f"{name}_phase [deg]"] = float(np.degrees(np.angle(value)))
-                    mean = case[f"{name}_mean"].values if f"{name}_mean" in ds else ds[name].attrs.get("mean")
+                    mean = case[f"{name}_mean"].values if f"{name}_mean" in ds else ds[name].attrs.get("mean", np.nan)
                     row[f"{name}_mean"] = float(mean)
                     if f"{name}_peak_to_peak" in ds:
                         row[f"{name}_peak_to_peak"] = float(case[f"{name}_peak_to_peak"])

@@ -1,4 +1,4 @@
-"""RAO sets from regular head-wave time-domain runs (docs/model.md, Analysis).
+"""RAO sets from regular head-wave time-domain runs (docs/model.md, Analysis), of a ship or a barge.
 
 Each case is one regular wave of frequency ω and steepness kA. It runs until it has
 settled, then every channel is fitted over whole encounter periods
@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from ..acss_config import AcssVessel
 from ..cases import CaseFailure, run_cases
 from ..config import Vessel, with_value
 from ..equilibrium import equilibrium_of
@@ -34,6 +35,20 @@ LOG = logging.getLogger(__name__)
 SETTLE_CHANNELS = ("heave", "pitch", "p_cushion")
 #: the seal gaps whose closed share is reported
 SEAL_GAPS = {"bow": "gap_bow", "stern": "gap_stern"}
+
+
+def settle_channels(vessel: Vessel | AcssVessel) -> tuple[str, ...]:
+    """:data:`SETTLE_CHANNELS`; a barge's heave, pitch and the pressure of each of its cushions."""
+    if isinstance(vessel, AcssVessel):
+        return ("heave", "pitch", *(f"p_{c}" for c in vessel.structure().cushion_names))
+    return SETTLE_CHANNELS
+
+
+def closed_gaps(vessel: Vessel | AcssVessel) -> dict[str, str]:
+    """The gaps whose closed share is reported, by name: a ship's seals, a barge's walls (one gap per cushion)."""
+    if isinstance(vessel, AcssVessel):
+        return {c: f"wall_gap_{c}" for c in vessel.structure().cushion_names}
+    return SEAL_GAPS
 
 
 @dataclass(frozen=True)
@@ -74,7 +89,7 @@ class RaoOptions:
 class RaoCase:
     """One regular-wave run of an RAO set."""
 
-    vessel: Vessel
+    vessel: Vessel | AcssVessel
     omega: float
     steepness: float
     options: RaoOptions
@@ -103,7 +118,12 @@ def case_result(case: RaoCase) -> dict:
     every = max(1, round(1.0 / (opt.log_rate_hz * opt.dt_s)))  # steps per sample, for any dt
     run_options = RunOptions(duration_s=duration, dt_s=opt.dt_s, log_rate_hz=1.0 / (every * opt.dt_s), ramp_s=opt.ramp_s,
                              radiation_memory=opt.radiation_memory, progress=False)
-    result = simulate(vessel, sea, run_options)
+    if isinstance(vessel, AcssVessel):
+        from ..acss import run_acss
+
+        result = run_acss(vessel, sea, duration, opt.dt_s, ramp_s=opt.ramp_s, log_rate_hz=run_options.log_rate_hz)
+    else:
+        result = simulate(vessel, sea, run_options)
     out = {"status": result.status, "message": result.message, "amplitude": amplitude, "omega_e": omega_e}
     if result.status != COMPLETED:
         return out
@@ -118,27 +138,32 @@ def case_result(case: RaoCase) -> dict:
     fits = harmonic_fits(t[last], rows[last], omega_e, opt.n_harmonics)
     earlier = harmonic_fits(t[before], rows[before], omega_e, opt.n_harmonics)
     change = 0.0
+    settle = settle_channels(vessel)
     for name, fit, prior in zip(names, fits, earlier):
         out[name] = (fit.first / amplitude, fit.mean, fit.peak_to_peak, fit.higher_share)
-        if name in SETTLE_CHANNELS:
+        if name in settle:
             scale = max(abs(fit.first), abs(prior.first))
             if scale > 0.0:
                 change = max(change, abs(fit.first - prior.first) / scale)
     out["settle_change"] = change
-    for seal, gap in SEAL_GAPS.items():
+    for seal, gap in closed_gaps(vessel).items():
         if gap in tr:
             out[f"closed_share_{seal}"] = float(np.mean(tr[gap].values[last] <= 0.0))
     return out
 
 
 def default_frequencies(vessel: Vessel, n: int = 30, omega_e_min: float = 0.3) -> np.ndarray:
-    """``n`` wave frequencies [rad/s] whose encounter frequencies span ``omega_e_min`` to the top.
+    """``n`` wave frequencies [rad/s] whose encounter frequencies span ``omega_e_min`` to the top (a barge:
+    its data's frequencies from ``omega_e_min`` on).
 
     The top is 1.5 × the cushion resonance (the highest mode of
     :func:`ses_sim.analysis.linear.natural_modes`, ride control off),
     or the BEM data's top if that is higher, but no higher than the encounter frequency
     of the highest wave frequency the data have (what a run can carry).
     """
+    if isinstance(vessel, AcssVessel):  # zero speed, up to the coupled data's top
+        omega = vessel.omega_rad_s()
+        return np.linspace(max(omega_e_min, omega[0]), omega[-1], n)
     from .linear import natural_modes
 
     g, u = vessel.environment.g_m_s2, vessel.speed_m_s
@@ -184,25 +209,42 @@ def rao_set(vessel: Vessel, omega: np.ndarray, steepness: np.ndarray, options: R
         raise ConfigError("rao: the wave frequencies must be finite and positive")
     if not (steepness.size and np.all(np.isfinite(steepness)) and np.all(steepness > 0.0)):
         raise ConfigError("rao: the steepnesses kA must be finite and positive")
-    equilibrium = equilibrium_of(vessel)
-    hydro = load_hull_hydrodynamics(vessel, equilibrium) if vessel.hydro.enabled else None
     g = vessel.environment.g_m_s2
-    for w in (omega.min(), omega.max()):
-        for ka in (steepness.min(), steepness.max()):
-            check_sea(regular(2.0 * ka / float(wavenumber(w, g)), 2.0 * math.pi / w, g=g), vessel.speed_m_s,
-                      options.dt_s, hydro)
+    seas = [regular(2.0 * ka / float(wavenumber(w, g)), 2.0 * math.pi / w, g=g)
+            for w in (omega.min(), omega.max()) for ka in (steepness.min(), steepness.max())]
+    warm, channels = (_barge_setup if isinstance(vessel, AcssVessel) else _ship_setup)(vessel, seas, options)
     cases = [RaoCase(vessel, float(w), float(ka), options) for w in omega for ka in steepness]
-
-    def warm() -> None:
-        # compile and fit once here: forked workers inherit both
-        simulate(vessel, regular(0.0, 2.0 * math.pi / omega[0], g=g),
-                 RunOptions(duration_s=options.dt_s, dt_s=options.dt_s, log_rate_hz=1.0 / options.dt_s,
-                            radiation_memory=options.radiation_memory, progress=False, ramp_s=0.0),
-                 hydro=hydro, equilibrium=equilibrium)
-
     results = run_cases(case_result, cases, workers=workers, progress=progress,
                         description=f"{vessel.name} RAO", warm=warm, cost=case_duration)
-    return _dataset(vessel, omega, steepness, options, results, equilibrium.model.layout.channels)
+    return _dataset(vessel, omega, steepness, options, results, channels)
+
+
+def _ship_setup(vessel: Vessel, seas, options: RaoOptions):
+    """Check the set's extreme waves; a warm-up that compiles and fits once (forked workers inherit both);
+    the channels."""
+    equilibrium = equilibrium_of(vessel)
+    hydro = load_hull_hydrodynamics(vessel, equilibrium) if vessel.hydro.enabled else None
+    for sea in seas:
+        check_sea(sea, vessel.speed_m_s, options.dt_s, hydro)
+
+    def warm() -> None:
+        still = regular(0.0, 2.0 * math.pi / float(seas[0].omega[0]), g=vessel.environment.g_m_s2)
+        simulate(vessel, still, RunOptions(duration_s=options.dt_s, dt_s=options.dt_s, log_rate_hz=1.0 / options.dt_s,
+                                           radiation_memory=options.radiation_memory, progress=False, ramp_s=0.0),
+                 hydro=hydro, equilibrium=equilibrium)
+
+    return warm, equilibrium.model.layout.channels
+
+
+def _barge_setup(vessel: AcssVessel, seas, options: RaoOptions):
+    """As :func:`_ship_setup`, for a barge: its data read, its waves checked, its model made and compiled here."""
+    from ..acss import cached_acss_model, check_acss_sea, read_acss_data
+
+    data, sha256 = read_acss_data(vessel)
+    for sea in seas:
+        check_acss_sea(sea, data)
+    model = cached_acss_model(vessel, data, sha256, options.dt_s)
+    return (lambda: model.code), model.layout.channels
 
 
 def _dataset(vessel, omega, steepness, options, results, channels) -> xr.Dataset:
@@ -216,7 +258,8 @@ def _dataset(vessel, omega, steepness, options, results, channels) -> xr.Dataset
     mean = {ch.name: grid(np.nan) for ch in channels}
     p2p = {ch.name: grid(np.nan) for ch in channels}
     higher = {ch.name: grid(np.nan) for ch in channels}
-    scalars = {n: grid(np.nan) for n in ("amplitude", "settle_change", *(f"closed_share_{s}" for s in SEAL_GAPS))}
+    scalars = {n: grid(np.nan) for n in ("amplitude", "settle_change",
+                                         *(f"closed_share_{s}" for s in closed_gaps(vessel)))}
     status = grid("", object)
     message = grid("", object)
     omega_e = encounter_frequency_of(omega, vessel.speed_m_s, vessel.environment.g_m_s2)
@@ -251,6 +294,6 @@ def _dataset(vessel, omega, steepness, options, results, channels) -> xr.Dataset
         "steepness": ("steepness", steepness, {"units": "1", "long_name": "wave steepness kA"}),
     })
     ds["amplitude"].attrs.update(units="m", long_name="wave amplitude")
-    ds.attrs.update(vessel=vessel.name, speed_kn=float(vessel.operation.speed_kn), model="time domain",
-                    options=repr(options))
+    ds.attrs.update(vessel=vessel.name, speed_kn=0.0 if isinstance(vessel, AcssVessel) else
+                    float(vessel.operation.speed_kn), model="time domain", options=repr(options))
     return split_complex(ds)
