@@ -314,15 +314,6 @@ def _log_kind(path: Path) -> str:
         return "ses"
 
 
-def _refuse_acss_log(path: Path, what: str) -> None:
-    """One line for a log of an air-cushion supported structure where only a ship's is taken so far."""
-    from .errors import ConfigError
-
-    if _log_kind(path) == "acss":
-        raise ConfigError(f"{path}: the log of an air-cushion supported structure: {what} takes a ship's log "
-                          "only so far (read it with ses_sim.mcap_log.read_log)")
-
-
 def _cmd_run_acss(args) -> int:
     """`ses-sim run` of an air-cushion supported structure: calm water, a regular or an irregular head sea
     at zero speed."""
@@ -558,7 +549,7 @@ def _cmd_stats(args) -> int:
 
     if not args.log.is_file():
         raise ConfigError(f"{args.log}: no such log file")
-    _refuse_acss_log(args.log, "stats")
+    barge = _log_kind(args.log) == "acss"
     stations = {}
     for item in args.station:
         name, _, x = item.partition("=")
@@ -572,11 +563,23 @@ def _cmd_stats(args) -> int:
     check_output("--png", png, "PNG figure", inputs=(args.log,))
     if args.nc is not None:
         check_output("--nc", args.nc, "results (NetCDF)", inputs=(args.log, png))
-    vessel, sea, options = case_from_log(args.log)
-    after = args.after if args.after is not None else options.ramp_s + 30.0
+    if barge:  # its bow, middle and stern as stations, where a ship logs its accelerations
+        from .acss import acss_case_from_log
+        from .analysis.statistics import barge_channels, barge_stations
+
+        case = acss_case_from_log(args.log)
+        vessel, sea, ramp_s = case.vessel, case.sea, case.ramp_s
+        stations, channels = {**barge_stations(vessel), **stations}, barge_channels(vessel)
+    else:
+        from .analysis.statistics import DEFAULT_CHANNELS
+
+        vessel, sea, options = case_from_log(args.log)
+        ramp_s, channels = options.ramp_s, DEFAULT_CHANNELS
+    after = args.after if args.after is not None else ramp_s + 30.0
     check_ranges(args, {"--after": (0.0, 1e7), "--segment": (1e-2, 1e6)})
     traces = read_log(args.log)
-    stats = statistics_of(traces, vessel, sea, after, stations, segment_s=args.segment, linear=not args.no_linear)
+    stats = statistics_of(traces, vessel, sea, after, stations, channels, segment_s=args.segment,
+                          linear=not args.no_linear)
     if sea.parameters.get("method") == "equal_weight":
         print("note: the sea has one component per equal-energy bin: where an RAO varies within a bin the "
               "response spectrum is lumpy about |RAO|² S (a finer sea: waves.irregular(..., n_components=N))")
@@ -593,7 +596,7 @@ def _cmd_stats(args) -> int:
         print(f"  {name:18s} {units.get(name, ''):8s} {float(c['mean']):11.4g} {float(c.rms):11.4g} "
               f"{float(c.significant):11.4g} {float(c.max_excursion):12.4g} {float(c.tz_s):7.2f}{iso}")
     print("  (accelerations: ISO 2631-1 W_k RMS [m/s²], VDV [m/s^1.75] over the record; MSDV [m/s^1.5] with W_f)")
-    plot_spectra(stats, png, f"{vessel.name} at {vessel.operation.speed_kn:g} kn: response spectra", units)
+    plot_spectra(stats, png, f"{vessel.name} at {stats.attrs['speed_kn']:g} kn: response spectra", units)
     print(f"written: {png}")
     if args.nc is not None:
         stats.to_netcdf(args.nc)

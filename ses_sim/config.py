@@ -487,7 +487,8 @@ def load_vessel(name_or_path: str | Path) -> Vessel:
     path, text = read_vessel_file(name_or_path)
     if vessel_kind(text) == "acss":
         raise ConfigError(f"{path.name}: an air-cushion supported structure (kind = \"acss\"): only "
-                          "`ses-sim run`, `show`, `vessels` and `hydro build` take it so far")
+                          "`ses-sim run`, `replay`, `rao`, `stats`, `show`, `vessels` and `hydro` take it so far "
+                          "(studies do not)")
     return vessel_from_toml(text, source=str(path.name), source_path=str(path))
 
 

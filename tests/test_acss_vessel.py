@@ -75,7 +75,7 @@ def test_run_writes_a_log_of_the_case_with_the_frequency_domain_motions(tmp_path
     for channel, dof in (("heave", "Heave"), ("pitch", "Pitch")):
         first = harmonic_fit(t[window], log[channel].values[window], omega, 3).first / (height / 2)
         assert abs(first - complex(fd.sel(dof=dof))) < 0.02 * abs(complex(fd.sel(dof=dof))), channel
-    # the replay takes it (its scene: tests/test_acss_replay.py); the log's other commands refuse it in one line
+    # the replay takes it (its scene: tests/test_acss_replay.py; stats: tests/test_acss_analysis.py)
     code, out, err = ses_sim_cli("replay", "barge.mcap", "--save", "barge.rrd", cwd=tmp_path)
     assert code == 0 and (tmp_path / "barge.rrd").read_bytes()[:4] == b"RRF2", err
     # --from runs the same case again, bit for bit
@@ -84,9 +84,6 @@ def test_run_writes_a_log_of_the_case_with_the_frequency_domain_motions(tmp_path
     again = read_log(tmp_path / "again.mcap")
     for name in log.data_vars:
         np.testing.assert_array_equal(again[name].values, log[name].values, err_msg=name)
-    for command in (("stats", "barge.mcap"),):
-        code, _, err = ses_sim_cli(*command, cwd=tmp_path)
-        assert code == 2 and "air-cushion supported structure" in err and "Traceback" not in err, command
 
 
 def _copy(tmp_path, edit):

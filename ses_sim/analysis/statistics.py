@@ -15,6 +15,7 @@ import numpy as np
 import xarray as xr
 from scipy import signal, stats
 
+from ..acss_config import AcssVessel
 from ..config import Vessel
 from ..errors import ConfigError
 from ..waves import WaveComponents, spectrum_function
@@ -24,6 +25,17 @@ LOG = logging.getLogger(__name__)
 
 #: the channels a statistics report covers by default (those present in the run)
 DEFAULT_CHANNELS = ("wave_cg", "heave", "pitch", "p_cushion", "p_bag", "acc_bow", "acc_cg", "acc_stern")
+
+
+def barge_channels(vessel: AcssVessel) -> tuple[str, ...]:
+    """:data:`DEFAULT_CHANNELS` of a barge: the wave at its origin, heave, pitch and each cushion's pressure."""
+    return ("wave_origin", "heave", "pitch", *(f"p_{c}" for c in vessel.structure().cushion_names))
+
+
+def barge_stations(vessel: AcssVessel) -> dict[str, float]:
+    """A barge's bow, middle and stern [m from its origin], where a ship logs its accelerations."""
+    half = 0.5 * vessel.barge.length_m
+    return {"bow": half, "middle": 0.0, "stern": -half}
 
 
 def station_acceleration(traces: xr.Dataset, x_m: float) -> np.ndarray:
@@ -96,7 +108,7 @@ def wave_spectrum_at_encounter(sea: WaveComponents, speed_m_s: float, omega_e: n
     return omega, density
 
 
-def statistics_of(traces: xr.Dataset, vessel: Vessel, sea: WaveComponents, after_s: float,
+def statistics_of(traces: xr.Dataset, vessel: Vessel | AcssVessel, sea: WaveComponents, after_s: float,
                   stations_m: dict[str, float] | None = None, channels=DEFAULT_CHANNELS,
                   segment_s: float | None = None, confidence: float = 0.95, linear: bool = True) -> xr.Dataset:
     """Levels, spectra and ride quality of an irregular-sea run.
@@ -156,7 +168,8 @@ def statistics_of(traces: xr.Dataset, vessel: Vessel, sea: WaveComponents, after
                                _linear_spectra(vessel, sea, omega_e, names, stations_m, nperseg, fs)
                                if linear else np.full((len(names), omega_e.size), np.nan))
     ds = xr.Dataset(data, coords={"channel": names, "omega_e": ("omega_e", omega_e, {"units": "rad/s"})})
-    ds.attrs.update(vessel=vessel.name, speed_kn=float(vessel.operation.speed_kn), record_s=float(duration),
+    speed_kn = 0.0 if isinstance(vessel, AcssVessel) else float(vessel.operation.speed_kn)
+    ds.attrs.update(vessel=vessel.name, speed_kn=speed_kn, record_s=float(duration),
                     segment_s=float(segment), confidence=confidence,
                     degrees_of_freedom=float(spectra[0][4]), sample_rate_hz=fs)
     units = {n: rec[n].attrs.get("units", "") for n in names if n in rec}
@@ -184,7 +197,29 @@ def welch_window_kernel(nperseg: int, fs_hz: float, d_omega: float) -> tuple[np.
     return grid, weight / (weight.sum() * d_omega)
 
 
-def _linear_spectra(vessel: Vessel, sea: WaveComponents, omega_e: np.ndarray, names, stations_m,
+def _linear_model(vessel: Vessel | AcssVessel):
+    """The linear model's frequency range [rad/s] and its RAOs at wave frequencies (complex merged):
+    a ship's hull data, or a barge's coupled data."""
+    if isinstance(vessel, AcssVessel):
+        from ..acss import acss_linear_rao, cached_acss_model, read_acss_data
+        from .rao import RaoOptions
+
+        data, sha256 = read_acss_data(vessel)
+        model = cached_acss_model(vessel, data, sha256, RaoOptions().dt_s)  # the RAO set's, if it ran here
+        return (float(data.omega.min()), float(data.omega.max()),
+                lambda omega: merge_complex(acss_linear_rao(model, omega)))
+    from ..hull import read_hull_data
+    from .linear import linear_rao
+
+    if vessel.hydro.enabled:
+        bem = read_hull_data(vessel)[0].omega.values
+        lo, top = float(bem.min()), float(bem.max())
+    else:
+        lo, top = 1e-3, math.inf
+    return lo, top, lambda omega: merge_complex(linear_rao(vessel, omega))
+
+
+def _linear_spectra(vessel: Vessel | AcssVessel, sea: WaveComponents, omega_e: np.ndarray, names, stations_m,
                     nperseg: int, fs_hz: float) -> np.ndarray:
     """The expected Welch estimate of ``|RAO|² S_ζ/(dω_e/dω)`` per channel.
 
@@ -193,19 +228,14 @@ def _linear_spectra(vessel: Vessel, sea: WaveComponents, omega_e: np.ndarray, na
     an RAO with sharp notches is compared with what the estimate of it shows. NaN
     within a window's half-width of the hydro data's ends.
     """
-    from ..hull import read_hull_data
-    from .linear import linear_rao
-
     out = np.full((len(names), omega_e.size), np.nan)
     if "spectrum" not in sea.parameters:
         LOG.info("the sea has no spectrum (regular or custom): no linear prediction")
         return out
     g = vessel.environment.g_m_s2
-    if vessel.hydro.enabled:
-        bem = read_hull_data(vessel)[0].omega.values
-        lo, top = float(bem.min()), float(bem.max())
-    else:
-        lo, top = 1e-3, float(omega_e.max())
+    lo, top, raos = _linear_model(vessel)
+    if not math.isfinite(top):  # no hull data: as far as the record's frequencies go
+        top = float(omega_e.max())
     d_omega = (omega_e[1] - omega_e[0]) / 8.0
     fine = np.arange(lo, top, d_omega)
     lag, weight = welch_window_kernel(nperseg, fs_hz, d_omega)
@@ -213,7 +243,7 @@ def _linear_spectra(vessel: Vessel, sea: WaveComponents, omega_e: np.ndarray, na
     if fine.size < 2:
         return out
     omega, density = wave_spectrum_at_encounter(sea, vessel.speed_m_s, fine, g)
-    rao = merge_complex(linear_rao(vessel, omega))
+    rao = raos(omega)
     valid = (omega_e >= lo + half) & (omega_e <= top - half)
     if not valid.any():
         LOG.warning("no linear prediction: the Welch window (±%.2g rad/s, %.3g s segments) is wider than the hydro "
