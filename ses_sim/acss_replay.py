@@ -67,7 +67,9 @@ from .errors import ConfigError, HydroDataError
 from .hydro.acss_barge import AcssBarge, barge_of
 from .mcap_log import read_log, read_metadata
 from .replay_scene import lofted
-from .replay_send import OTHER, TIMELINE, named_recording, plot_path, scene_beside_panels, scene_stride
+from .replay_send import (MAX_SCENE_FRAMES, OTHER, TIMELINE, WATER_RGBA, named_recording, plot_path,
+                          scene_beside_panels, scene_stride)
+from .replay_water import rebuilt_sea_error
 
 __all__ = [
     "ACSS_PANEL_TITLES",
@@ -84,7 +86,6 @@ __all__ = [
 
 LOG = logging.getLogger(__name__)
 
-MAX_SCENE_FRAMES = 36_000
 #: the outer water reaches this many barge lengths past either end, and half as many past either side
 WATER_MARGIN_LENGTHS = 1.0
 #: grid spacing of the outer water: at most this share of the barge length ...
@@ -92,7 +93,6 @@ WATER_SPACING_LENGTHS = 1.0 / 20.0
 #: ... and of the shortest wave length of the sea
 WATER_SPACING_WAVELENGTHS = 1.0 / 12.0
 MAX_WATER_STATIONS = 600
-_WAVE_CHECK_TOL_M = 1e-6
 
 #: The barge's plot panels, in display order: key -> title.
 ACSS_PANEL_TITLES: dict[str, str] = {
@@ -108,7 +108,6 @@ ACSS_PANEL_TITLES: dict[str, str] = {
 _WALL_NAMES = ("side_starboard", "side_port", "end_aft", "end_fore", "bulkhead")  # AcssBarge.wall_plans order
 _WALL_RGBA = (205, 205, 215, 255)
 _INNER_RGBA = (70, 170, 230, 255)
-_WATER_RGBA = (40, 110, 190, 255)
 
 
 # ------------------------------------------------------------------------ geometry
@@ -508,8 +507,8 @@ def _outer_water(scene: AcssScene, sea: waves.WaveComponents | None, ramp_s: flo
     """Elevations (n, n_x) [m] of the outer water at ``t_s``: the rebuilt sea, else flat at the logged wave_origin."""
     if sea is not None and sea.n_components:
         zeta = waves.elevation_grid(sea, np.concatenate([[0.0], scene.water_x]), t_s, 0.0, ramp_s)
-        error = float(np.max(np.abs(zeta[:, 0] - logged), initial=0.0))
-        if error <= _WAVE_CHECK_TOL_M * (1.0 + float(np.max(np.abs(logged), initial=0.0))):
+        reproduced, error = rebuilt_sea_error(zeta[:, 0], logged)
+        if reproduced:
             return zeta[:, 1:]
         warnings.warn(f"the rebuilt sea differs from the logged wave_origin by {error:.3g} m; drawing the "
                       "outer water flat at the logged wave_origin instead", RuntimeWarning, stacklevel=3)
@@ -529,7 +528,7 @@ def _send_static(rec: rr.RecordingStream, scene: AcssScene, channels: list[tuple
     for surface in scene.surfaces:
         rec.log(f"world/inner_water/{surface.cushion}",
                 rr.Mesh3D.from_fields(triangle_indices=surface.triangles, albedo_factor=_INNER_RGBA), static=True)
-    rec.log("world/water", rr.Mesh3D.from_fields(triangle_indices=scene.water_triangles, albedo_factor=_WATER_RGBA),
+    rec.log("world/water", rr.Mesh3D.from_fields(triangle_indices=scene.water_triangles, albedo_factor=WATER_RGBA),
             static=True)
     for name, units, panel in channels:
         rec.log(plot_path(name, panel), rr.SeriesLines(names=_label(name, units)), static=True)

@@ -82,8 +82,8 @@ from .equilibrium import Equilibrium
 from .log_channels import PANEL_TITLES, SCALARS
 from .mcap_log import read_log
 from .replay_scene import SceneGeometry
-from .replay_send import (APPLICATION_ID, OTHER, TIMELINE, named_recording, scene_beside_panels, scene_stride,
-                          send_block, send_static)
+from .replay_send import (APPLICATION_ID, MAX_SCENE_FRAMES, OTHER, TIMELINE, named_recording, scene_beside_panels,
+                          scene_stride, send_block, send_static)
 from .replay_water import WaterSurface
 
 __all__ = [
@@ -97,7 +97,6 @@ __all__ = [
     "replay_to_rrd",
 ]
 
-MAX_SCENE_FRAMES = 36_000
 
 
 def default_blueprint(subsystems: list[str] | None = None, titles: Mapping[str, str] | None = None) -> rrb.Blueprint:

@@ -24,7 +24,9 @@ TIMELINE = "sim_time"
 # nothing logged is hidden.
 OTHER = "other"
 
-_WATER_RGBA = (40, 110, 190, 255)
+#: the most scene frames a recording sends (the plots keep every sample)
+MAX_SCENE_FRAMES = 36_000
+WATER_RGBA = (40, 110, 190, 255)
 _BAG_RGB = (240, 140, 30)
 _FINGER_RGB = (250, 200, 40)
 _GAP_RGB = (230, 30, 30)
@@ -55,7 +57,7 @@ def send_static(rec: rr.RecordingStream, geometry: SceneGeometry,
     i = 2 * np.arange(g - 1)
     triangles = np.concatenate([np.column_stack([i, i + 1, i + 2]),
                                 np.column_stack([i + 1, i + 3, i + 2])]).astype(np.uint32)
-    rec.log("world/water", rr.Mesh3D.from_fields(triangle_indices=triangles, albedo_factor=_WATER_RGBA),
+    rec.log("world/water", rr.Mesh3D.from_fields(triangle_indices=triangles, albedo_factor=WATER_RGBA),
             static=True)
     for gap in ("bow_gap", "stern_gap"):
         rec.log(f"world/{gap}", rr.LineStrips3D.from_fields(colors=_GAP_RGB, radii=0.08), static=True)

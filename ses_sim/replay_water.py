@@ -13,7 +13,14 @@ import numpy as np
 from . import waves
 from .replay_scene import SceneGeometry
 
-_WAVE_CHECK_TOL_M = 1e-6
+#: a rebuilt sea reproduces a log when it is within this [m] of the logged elevations (per metre of them, plus 1)
+WAVE_CHECK_TOL_M = 1e-6
+
+
+def rebuilt_sea_error(rebuilt: np.ndarray, logged: np.ndarray) -> tuple[bool, float]:
+    """Whether a sea rebuilt from the log's record reproduces the logged elevations, and its largest error [m]."""
+    error = float(np.max(np.abs(rebuilt - logged), initial=0.0))
+    return error <= WAVE_CHECK_TOL_M * (1.0 + float(np.max(np.abs(logged), initial=0.0))), error
 
 
 @dataclass(frozen=True)
@@ -74,8 +81,8 @@ def water_on_grid(surface: WaterSurface, geometry: SceneGeometry, t_s: np.ndarra
     if surface.sea is None:
         return surface, surface.elevations(geometry.water_x, t_s, logged)
     zeta = surface.elevations(np.concatenate([geometry.x_seals, geometry.water_x]), t_s, logged)
-    error = float(np.max(np.abs(zeta[:, :3] - logged), initial=0.0))
-    if error <= _WAVE_CHECK_TOL_M * (1.0 + float(np.max(np.abs(logged), initial=0.0))):
+    reproduced, error = rebuilt_sea_error(zeta[:, :3], logged)
+    if reproduced:
         return surface, zeta[:, 3:]
     warnings.warn(f"the rebuilt sea differs from the logged wave elevations by {error:.3g} m; "
                   "drawing the water through the three logged points instead",
