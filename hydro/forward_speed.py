@@ -1,75 +1,18 @@
 """Forward-speed terms on zero-speed BEM data (Salvesen, Tuck & Faltinsen 1970).
 
-This is an approximation, and it is what most practical seakeeping codes do
-with zero-speed panel results: the zero-speed coefficients are taken at the
-encounter frequency ω and the strip-theory speed terms of STF are added. It
-neglects the steady wave field, the m-terms of the real steady flow (only the
-uniform stream -U x̂ is kept), transom end terms and hull interaction
-(docs/model.md, Radiation). Heave and pitch only.
+The zero-speed coefficients are taken at the encounter frequency ω and the STF
+strip-theory speed terms are added (heave and pitch only; our axes, pitch positive
+bow down and ``e^{+iωt}``, in which STF's signs hold unchanged)::
 
-Sign convention and derivation
-------------------------------
-Ours (docs/model.md, Conventions): x forward, z up, pitch η5 the right-handed rotation about
-+y, i.e. **positive bow down**, the vertical displacement of a hull point is
-``η3 - x η5``; complex amplitudes ``e^{+iωt}``; U > 0 ahead (+x). STF and
-Faltinsen's *Sea Loads* use the same axes, the same pitch sense and the same
-time factor, so their signs hold here unchanged. Derivation, in the body frame
-where the water streams past at -U x̂:
+    A35 = A35⁰ - U B33⁰/ω²      B35 = B35⁰ + U A33⁰
+    A53 = A53⁰ + U B33⁰/ω²      B53 = B53⁰ - U A33⁰
+    A55 = A55⁰ + U² A33⁰/ω²     B55 = B55⁰ + U² B33⁰/ω²
 
-- Body condition: the rotated normal ``n + η5 ŷ×n`` meets the stream, so
-  ``∂φ/∂n = iω n_j η_j + U m_j η_j`` with ``m_3 = 0``, ``m_5 = +n_3``.
-  Per strip ``φ_5 = φ_5⁰ + (U/(iω)) φ_3⁰``.
-- Force: ``p = -ρ(iω - U ∂_x)φ`` and Tuck's theorem
-  ``∬ n_j U ∂_x φ dS = U ∬ m_j φ dS`` (no transom) give
-  ``F_j = ρ iω ∬ (n_j - (U/(iω)) m_j) φ dS``.
-- With ``t_jk = ω² A_jk - iω B_jk`` (``F_j = t_jk η_k``):
-  ``t_35 = t_35⁰ + (U/(iω)) t_33⁰``, ``t_53 = t_53⁰ - (U/(iω)) t_33⁰``,
-  ``t_55 = t_55⁰ + (U²/ω²) t_33⁰``. Real and imaginary parts:
-
-      A35 = A35⁰ - U B33⁰/ω²      B35 = B35⁰ + U A33⁰
-      A53 = A53⁰ + U B33⁰/ω²      B53 = B53⁰ - U A33⁰
-      A55 = A55⁰ + U² A33⁰/ω²     B55 = B55⁰ + U² B33⁰/ω²
-
-  as in STF. With pitch positive **bow up** (η5' = -η5) every coupling
-  coefficient changes sign, so there the U-terms read A35' = A35'⁰ + U B33⁰/ω²
-  etc.: a textbook with bow-up pitch shows the opposite coupling speed signs.
-- Excitation: the same force formula applied to the diffraction potential
-  gives ``X5(U) = X5⁰ - (U/(iω_e)) X3ᴰ`` with X3ᴰ the heave *diffraction* part
-  (excitation minus Froude-Krylov; the incident-wave pressure has no speed
-  term) and ω_e the encounter frequency. This is STF's
-  ``F5 = -ρa∫[ξ(f3 + h3) + (U/(iω)) h3] dξ``. In ``e^{-iωt}``, or with
-  bow-up pitch, the same term reads ``+(U/(iω)) X3ᴰ``. Since -1/i = +i, the
-  term leads X3ᴰ by 90°.
-
-Split into the Cummins form
----------------------------
-With ``A(ω) = A∞ - C∞/ω² - (1/ω)∫K sin ωt dt`` and ``B(ω) = B∞ + ∫K cos ωt dt``
-(docs/model.md, Radiation), per speed term (3-D body, deep water: B33⁰ → 0 faster than ω²
-as ω → 0, and B33⁰ → 0 as ω → ∞):
-
-- ``-U B33⁰/ω²`` in A35 (and + in A53): decays at both ends; no A∞, no C∞.
-- ``+U A33⁰`` in B35 (and - in B53): tends to U A33∞, so
-  ``B∞,35 = +U A33∞``, ``B∞,53 = -U A33∞``; the remainder U(A33⁰ - A33∞)
-  decays like ω⁻² and its kernel is ``U ∫₀ᵗ K33 dτ``.
-- ``U² B33⁰/ω²`` in B55: decays at both ends; no B∞.
-- ``U² A33⁰/ω²`` in A55: a stiffness. The textbook split writes
-  ``C∞,55 = -U² A33∞`` and leaves ``U²(A33⁰ - A33∞)/ω²`` to the kernel. But the
-  kernel from B - B∞ is the cosine transform of ``U² B33⁰/ω²``, whose sine
-  transform gives ``U²(A33⁰ - A33(0))/ω²`` (Kramers-Kronig), not
-  ``U²(A33⁰ - A33∞)/ω²``: the difference ``U²(A33(0) - A33∞)/ω²`` is a pure
-  stiffness that only a kernel that never decays (K → -U²(A33(0) - A33∞)
-  as t → ∞) could carry, and truncating it would drop that much pitch
-  stiffness (about 1.3e7 N m/rad for ``ses35`` at 50 kn, a third of the hull's
-  buoyancy stiffness). So here ``C∞,55 = -U² A33(0)``, the zero-frequency limit,
-  and the kernel decays. A33(0) is taken from the sum rule
-  ``A33(0) = A33∞ + (2/π)∫₀^∞ B33⁰/ω² dω`` on the same completed B33⁰/ω² the
-  kernel uses (see :func:`forward_speed_kernels`), so that the Ogilvie
-  relations hold at speed by the data, not by a choice of constant; the BEM
-  value at the lowest frequency is stored beside it for comparison.
-- A∞(U) = A∞⁰: every A speed term vanishes as ω → ∞.
-
-In the time domain the pitch static stiffness from speed is then C∞,55 (the
-Munk-type destabilizing moment), and K(t) decays, so it can be truncated.
+and the heave diffraction force adds ``-(U/(iω_e)) X3ᴰ`` to the pitch excitation.
+In the Cummins form ``B∞,35 = -B∞,53 = U A33∞`` and ``C∞,55 = -U² A33(0)`` (the
+zero-frequency added mass from the sum rule, so that the kernel decays). The
+derivation, the approximation's limits and the split are in docs/model.md
+(Radiation, "Forward speed" and "Split into the Cummins form").
 """
 
 from __future__ import annotations
