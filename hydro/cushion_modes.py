@@ -1,88 +1,22 @@
 """Generalized modes of the water surface inside air cushions, solved with Capytaine.
 
-The first step of the cushion free-surface interaction (docs/model.md, Subsystems; the
-seeds' central theme): an air-cushion supported barge at zero speed, in the frequency
-domain only. The model is that of Pinkster et al. (1998), "The behaviour of large air
-cushion supported structures in waves", 2nd Int. Conf. on Hydroelasticity in Marine
-Technology, Fukuoka (their §§2-4, the "direct solution"), with the inner water surface
-represented by a few generalized modes instead of one degree of freedom per panel (a
-Fourier basis, after Lee & Newman 2000; one DOF per panel is available too).
+The air-cushion supported barge of Pinkster et al. (1998) at zero speed, in the frequency
+domain: the walls' wetted surface and a lid at the mean inner water level form one
+Capytaine body; the rigid ``Heave``, ``Roll``, ``Pitch`` act on the walls only, and the lid
+carries generalized modes per cushion (a piston plus cosines after Lee & Newman 2000,
+``basis="fourier"``, or one DOF per lid panel, ``basis="panels"``), massless, with the
+hydrostatic restoring ``ρg∫f_i f_j dS`` and each cushion's adiabatic air spring. The
+geometry, the equations (``[-ω²(M + A) + iωB + C_hs + C_air] q = F``), the rigid
+hydrostatics and the accuracy against Pinkster's Table I are in docs/model.md, "Cushion
+free-surface modes".
 
-Geometry (:class:`AcssBarge`, :func:`barge_mesh`)
--------------------------------------------------
-A rectangular box open at the bottom: side walls and end walls of finite thickness down
-to the draft, a deck closing the cushion, and (for the two-cushion variant) a midship
-bulkhead. The Capytaine body surface is the walls' wetted surface (outer faces, wall
-bottoms, and the inner faces from the draft up to the inner water level) joined with a
-*lid* mesh, panels at the mean inner water level ``z = -h`` covering each cushion,
-normals down into the water. The lid is part of the body surface (``FloatingBody.mesh``),
-not Capytaine's irregular-frequency ``lid_mesh``: Capytaine defines DOFs on the hull mesh
-only, and leaves the ``lid_mesh`` motionless.
-
-Degrees of freedom
-------------------
-- Rigid ``Heave``, ``Roll``, ``Pitch`` (optionally ``Surge`` and ``Sway``) about the
-  rotation centre (default: the centre of gravity, see :func:`solve_cushion_modes`),
-  given to Capytaine as ``DofOnSubmesh`` on the wall faces only: the rigid motion does
-  not move the lid (Pinkster's "normal velocity on all cushion panels equal to zero").
-- Lid modes: the upward displacement ``w(x, y) = sum_k xi_k f_k(x, y)`` of the water
-  surface in each cushion, given as a ``(nb_faces, 3)`` array ``(0, 0, f_k)`` on that
-  cushion's lid panels and zero elsewhere (Capytaine's generalized DOFs). Bases: the
-  piston ``f = 1`` plus ``cos(m pi (x - x0)/l_x) cos(n pi (y - y0)/l_y)`` for
-  ``0 <= m <= n_x``, ``0 <= n <= n_y`` (``basis="fourier"``), or one DOF per lid panel
-  (``basis="panels"``). The shapes are evaluated at the panel centres (what the BEM
-  sees), so on a uniform lid grid every cosine mode changes no volume and the modes are
-  orthogonal (DCT-II).
-
-Equations (SI; ``e^{+i omega t}`` like the rest of ``hydro``)
--------------------------------------------------------------
-``[-omega^2 (M + A(omega)) + i omega B(omega) + C] q = F(omega)`` per unit wave amplitude,
-``q = (rigid DOFs, lid modes)``, with ``A``, ``B``, ``F`` from one coupled Capytaine solve
-and ``C = C_hs + C_air``:
-
-- ``M``: the barge's rigid-body mass (``m = rho (V_walls + sum_c A_c h)``, from the
-  equilibrium; ``I = m (k^2 + (z_G - z_R)^2)`` about the rotation centre; the surge-pitch
-  and sway-roll couplings ``+-m (z_G - z_R)``); zero for the lid modes (massless).
-- ``C_hs``: the lid modes ``rho g int f_i f_j dS`` (per cushion); the rigid body the walls'
-  own waterplane (``rho g A_W``, ``rho g int x^2 dA_W``, ...) and, for roll and pitch,
-  ``rho g V_W z_BW + rho g sum_c A_c h (-h/2) - m g z_G`` (the air-supported weight acts at
-  the centroid of the water it displaces, without a waterplane inertia of its own: the
-  inner surface stays level). This is the second variation of the potential energy of
-  body, water and trapped air; the terms coupling a rotation with a mode's slope at the
-  walls cancel between water and air. It reproduces Pinkster et al.'s Table I: GM_T
-  0.11 m, GM_L 1.32 m (and 5.95 m for two cushions, with the air springs below).
-- ``C_air``: the adiabatic air spring ``kappa (p_a + p_c0) / V_c * v_c v_c^T`` of each
-  cushion c, ``v_c = dV_c/dq`` its air-volume change per unit DOF: ``A_c`` for heave,
-  ``int y dA`` for roll, ``-int x dA`` for pitch, ``-int f_k dA`` for its lid modes.
-  The cushion pressure is ``p_c = -kappa (p_a + p_c0) / V_c * v_c . q`` (Pinkster eq. 1).
-
-Results
--------
-:func:`solve_cushion_modes` returns the coefficients and the matrices as one
-``xarray.Dataset`` (dims ``omega``, ``influenced_dof``, ``radiating_dof``,
-``wave_direction``, ``cushion``, ``mode``, ``lid_panel``), cached like the hull BEM
-(:mod:`ses_sim.hydro.cache`). The barge itself, the exact reductions of a solve
-(:func:`select_modes` fewer modes, :func:`without_modes` none: a rigid inner surface) and
-the frequency-domain analysis (:func:`natural_frequencies`, the coupled undamped
-eigenproblem made consistent with ``A(omega)``; :func:`response`, the motion, mode and
-cushion-pressure RAOs in head and beam waves, free or captive) need no solver and live in
-:mod:`ses_sim.hydro.acss_barge`; they are re-exported here.
-
-Accuracy (``benchmarks/results/bench_cushion_modes.md``): on lids from 0.19 m to 0.04 m
-panels the one-cushion heave, roll and pitch frequencies converge to about 5.06, 3.03 and
-4.34 rad/s (Table I: 5.00, 2.96, 4.33), the two-cushion pitch to about 5.02 (4.97). A
-piston and cosines up to the 8th order along x and the 2nd across are converged to 0.1 %.
-Table I's roll frequency is that of roll about the centre of gravity with sway held;
-with sway free, roll couples with it and rises to about 3.45 rad/s. The rigid inner
-surface puts heave near 93 rad/s.
-
-Elsewhere
----------
-The time loop (:mod:`ses_sim.acss`, :mod:`ses_sim.subsystems.generalized_body`,
-:mod:`ses_sim.subsystems.closed_cushion`), the built-in ``acss-barge`` vessel files, and
-the full-scale SES's cushion-generated waves (:mod:`ses_sim.hydro.cushion_waves`), where
-a Capytaine lid at cushion frequencies is not feasible. The acoustic ("cobblestone")
-modes of the air are not represented: the cushion pressure is uniform.
+:func:`solve_cushion_modes` returns coefficients and matrices as one ``xarray.Dataset``
+(dims ``omega``, ``influenced_dof``, ``radiating_dof``, ``wave_direction``, ``cushion``,
+``mode``, ``lid_panel``), cached like the hull BEM (:mod:`ses_sim.hydro.cache`). The
+barge, the exact reductions of a solve (:func:`select_modes`, :func:`without_modes`) and
+the frequency-domain analysis (:func:`natural_frequencies`, :func:`response`) need no
+solver and live in :mod:`ses_sim.hydro.acss_barge`; they are re-exported here. The time
+loop is :mod:`ses_sim.acss`.
 """
 
 from __future__ import annotations
