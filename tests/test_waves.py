@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -288,11 +292,11 @@ def test_wave_table_matches_direct_sum(speed):
 
 
 def test_block_basis_reproduces_the_rotations():
-    """The factors of a block give e^{iθl} within the stated tolerance: a wide band (recompressed
-    below the Chebyshev series' length), one frequency and a repeated one (a band of zero width)."""
+    """The factors of a block give e^{iθl} within the stated tolerance: a wide band (as many terms
+    as the remainder bound asks), one frequency and a repeated one (a band of zero width: one term)."""
     from ses_sim.waves.table import _BLOCK, BASIS_TOLERANCE, _block_basis
 
-    for theta, most in ((np.linspace(0.001, 0.15, 300), 40), (np.array([0.07]), 1), (np.array([0.02, 0.02]), 1)):
+    for theta, most in ((np.linspace(0.001, 0.15, 300), 50), (np.array([0.07]), 1), (np.array([0.02, 0.02]), 1)):
         basis, q_re, q_im = _block_basis(theta)
         rank = q_re.shape[0]
         assert basis.shape == (_BLOCK, 2 * rank) and rank <= most
@@ -324,6 +328,22 @@ def test_table_rows_are_their_blocks_exact_rotations(first_block):
     err = np.max(np.abs(table.columns[:, : len(TERMS)] - exact), axis=0) / scale
     phase_rounding = np.finfo(float).eps * omega_e.max() * table.time[-1]
     assert np.all(err < BASIS_TOLERANCE + phase_rounding), err
+
+
+def test_wave_table_does_not_depend_on_the_blas_threads():
+    """The same numbers with one BLAS thread and with two: a run repeats bit for bit in any process
+    (a study's backends, ``--from``); factors made through LAPACK's QR or SVD would not."""
+    probe = ("import hashlib, sys; sys.path.insert(0, 'tests'); import test_waves as t; from ses_sim import waves; "
+             "c = t._sea(); print(hashlib.sha1(waves.wave_table(c, 12.0, 0.01, 600, t.TERMS, t._excitation(c), "
+             "3.0).columns.tobytes()).hexdigest())")
+    digests = set()
+    for threads in ("1", "2"):
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": threads, "OMP_NUM_THREADS": threads, "MKL_NUM_THREADS": threads}
+        done = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=300,
+                              cwd=Path(__file__).parents[1])
+        assert done.returncode == 0, done.stderr
+        digests.add(done.stdout.strip())
+    assert len(digests) == 1
 
 
 def test_cushion_integral_vs_quadrature():

@@ -55,7 +55,7 @@ CHUNK_STEP_MULTIPLE = _BLOCK // 2
 block's first row, so that the chunks equal one table of the whole run."""
 
 BASIS_TOLERANCE = 1e-12
-"""Bound of the truncations of the block expansion (:func:`_block_basis`), relative
+"""Bound of the truncation of the block expansion (:func:`_block_basis`), relative
 to Σ_j |a_j C_mj| of each column m: a row differs from the exact sum by at most
 this share of it, beyond rounding.  The expansion's own rounding is ~1e-13 (eps
 times the norm of the block's rotations); the measured departures from the exact
@@ -174,13 +174,16 @@ def _block_basis(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
     A sea is a narrow band on the half-step grid (θ = ω_e dt/2 ≤ 0.15 where RK4
     resolves it), so Δ l' stays small and the series is short: it is cut at the K
-    whose remainder, at most Σ_{k≥K} 2 (x/2)^k / k! with x = Δ L/2, is below half
-    :data:`BASIS_TOLERANCE`.  The series serves any set of frequencies in the band;
-    the sea's own set needs fewer terms, so the product is recompressed, through the
-    SVD of its small core, to the singular values above half the tolerance (a
-    dropped value σ changes a row by at most σ ||g||_2 <= σ Σ_j |g_j|). Then a block
-    of rows costs about K (4 n_components + 2 L) multiply-adds per column instead of
-    2 L n_components (K = 30 for ses35's 400 components at 5 ms, from 45 terms).
+    whose remainder, at most Σ_{k≥K} 2 (x/2)^k / k! with x = Δ L/2, is below
+    :data:`BASIS_TOLERANCE`.  Then a block of rows costs about K (4 n_components + 2 L)
+    multiply-adds per column instead of 2 L n_components (K = 45 for ses35's 400
+    components at 5 ms).
+
+    The factors are made of elementwise functions only, so they are the same numbers
+    in every process: the sea's own frequencies would do with fewer terms (30 for
+    ses35), but recompressing the product through QR and SVD gives factors that
+    differ in their last bits with the BLAS thread count, and a run (or a study's case
+    on another backend) would no longer repeat bit for bit.
 
     Parameters
     ----------
@@ -201,7 +204,7 @@ def _block_basis(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     # smallest K with the remainder bound 2 Σ_{k≥K} (x/2)^k/k! below the tolerance (the terms
     # fall at least geometrically, by x/2/(k+1) < 1/2, once k + 1 > x)
     k_max, term, tail = 0, 2.0, math.inf
-    while tail > 0.5 * BASIS_TOLERANCE:
+    while tail > BASIS_TOLERANCE:
         k_max += 1
         term *= 0.5 * x / k_max
         ratio = 0.5 * x / (k_max + 1)
@@ -212,13 +215,6 @@ def _block_basis(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     p = weight * jv(k[None, :], half * lag[:, None]) * np.exp(1j * centre * lag)[:, None]
     u = (theta - centre) / half if half > 0.0 else np.zeros_like(theta)
     q = np.cos(np.outer(k, np.arccos(np.clip(u, -1.0, 1.0)))) * np.exp(1j * theta * c)
-    # recompress: P Q = U1 (R1 R2^H) U2^H, and the SVD of the K x K core
-    u1, r1 = np.linalg.qr(p)
-    u2, r2 = np.linalg.qr(q.conj().T)
-    left, sigma, right = np.linalg.svd(r1 @ r2.conj().T)
-    keep = max(1, int(np.count_nonzero(sigma > 0.5 * BASIS_TOLERANCE)))
-    p = u1 @ (left[:, :keep] * sigma[:keep])
-    q = right[:keep] @ u2.conj().T
     return (np.ascontiguousarray(np.concatenate([p.real, -p.imag], axis=1)), np.ascontiguousarray(q.real),
             np.ascontiguousarray(q.imag))
 
