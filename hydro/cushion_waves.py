@@ -174,20 +174,30 @@ def _g(r: np.ndarray, side: np.ndarray) -> np.ndarray:
     return out
 
 
-def _integrals_ab(r: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A(r) and B(r) of the module docstring, at roots r (side as in :func:`_g`)."""
+def _cos_sin_integrals(r: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """C(r) = ∫₀^∞ cos m/(m − r) dm and S(r) = ∫₀^∞ sin m/(m − r) dm (side as in :func:`_g`)."""
     r = np.asarray(r, dtype=complex)
     side = np.asarray(side)
     g_plus = _g(r, side)                               # ∫ e^{+im}/(m − r)
     g_minus = np.conj(_g(np.conj(r), -side))           # ∫ e^{−im}/(m − r)
-    c_int = 0.5 * (g_plus + g_minus)                   # ∫ cos m/(m − r)
-    s_int = (g_plus - g_minus) / 2j                    # ∫ sin m/(m − r)
+    return 0.5 * (g_plus + g_minus), (g_plus - g_minus) / 2j
+
+
+def _log_minus(r: np.ndarray, side: np.ndarray) -> np.ndarray:
+    """Log(−r) (principal branch); for a real root r = a ± i0 (side ±1), ln a ∓ iπ. r ≠ 0."""
+    r = np.asarray(r, dtype=complex)
+    return np.where(np.asarray(side) != 0, np.log(np.abs(r)) - 1j * np.pi * np.asarray(side), np.log(-r))
+
+
+def _integrals_ab(r: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A(r) and B(r) of the module docstring, at roots r (side as in :func:`_g`)."""
+    r = np.asarray(r, dtype=complex)
+    side = np.asarray(side)
+    c_int, s_int = _cos_sin_integrals(r, side)
     zero = r == 0
     rs = np.where(zero, 1.0, r)
-    # f(r) = ∫ (1 − cos m)(1/(m − r) − 1/m) dm = −Log(−r) − γ − ∫ cos m/(m − r);
-    # for r = a ± i0, Log(−r) = ln a ∓ iπ.
-    log_minus_r = np.where(side != 0, np.log(np.abs(rs)) - 1j * np.pi * side, np.log(-rs))
-    f = -log_minus_r - np.euler_gamma - c_int
+    # f(r) = ∫ (1 − cos m)(1/(m − r) − 1/m) dm = −Log(−r) − γ − ∫ cos m/(m − r).
+    f = -_log_minus(rs, side) - np.euler_gamma - c_int
     # A(0) = ∫(1 − cos m)/m² = π/2, and A(r) = π/2 + O(r ln r).
     a_int = np.where(np.abs(r) < _SMALL_ROOT_A, np.pi / 2, f / rs)
     b_int = (s_int - 2.0 * a_int + np.pi / 2) / rs
@@ -282,8 +292,7 @@ def _end_terms(r: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     side = np.asarray(side)
     g_plus = _g(r, side)
     g_minus = np.conj(_g(np.conj(r), -side))
-    rs = np.where(r == 0, 1.0, r)
-    log_minus_r = np.where(side != 0, np.log(np.abs(rs)) - 1j * np.pi * side, np.log(-rs))
+    log_minus_r = _log_minus(np.where(r == 0, 1.0, r), side)
     return g_plus + log_minus_r, g_minus + log_minus_r
 
 

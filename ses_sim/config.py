@@ -166,9 +166,10 @@ class Cushion(_Strict):
     x_fwd_m: Station = Field(description="forward end at rest (the bow fingers' lower edge)")
     beam_m: Annotated[float, Field(gt=0, le=200.0)]
     wet_deck_height_m: Height = Field(description="wet-deck height above the design waterline")
-    water_response: Literal["incident", "strip2d"] = Field(
+    water_response: Literal["incident", "strip2d", "patch3d"] = Field(
         "incident", description="the water under the cushion: the incident wave over the static depression, or "
-        "also its 2-D response to the cushion pressure's oscillations (ses_sim.subsystems.cushion_waves)")
+        "also its response to the cushion pressure's oscillations, as a 2-D strip (the limit of deep side walls) "
+        "or a 3-D free rectangular patch (no walls) (ses_sim.subsystems.cushion_waves)")
 
     @property
     def length_m(self) -> float:

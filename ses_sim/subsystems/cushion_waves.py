@@ -1,13 +1,15 @@
 """Cushion-generated waves: the water the oscillating cushion pressure pushes away (Söding 1995).
 
-With ``cushion.water_response = "strip2d"`` the water under the cushion also responds to
-the cushion pressure's oscillations: the 2-D pressure-strip response of
-:mod:`ses_sim.hydro.cushion_waves` at the craft's speed (docs/model.md, "Cushion-generated
-waves"), fitted as ``ẋ = A x + B (p_c − p_c0)``, ``V_w = beam · C x`` (strictly proper: no
-algebraic loop with the cushion's adiabatic law), is the volume V_w [m³] by which the
-water under the cushion sits lower than the static depression p_c0/(ρg). The cushion's
-air volume grows by V_w: this subsystem contributes ``−V_w`` to the cushion's summed
-signal ``cushion_volume_taken``.
+With ``cushion.water_response = "strip2d"`` or ``"patch3d"`` the water under the cushion
+also responds to the cushion pressure's oscillations: the 2-D pressure-strip response of
+:mod:`ses_sim.hydro.cushion_waves` (the limit of deep side walls) or the 3-D free
+rectangular patch's of :mod:`ses_sim.hydro.cushion_patch` (no walls) at the craft's speed
+(docs/model.md, "Cushion-generated waves"), fitted per unit beam as
+``ẋ = A x + B (p_c − p_c0)``, ``V_w = beam · C x`` (strictly proper: no algebraic loop
+with the cushion's adiabatic law), is the volume V_w [m³] by which the water under the
+cushion sits lower than the static depression p_c0/(ρg). The cushion's air volume grows
+by V_w: this subsystem contributes ``−V_w`` to the cushion's summed signal
+``cushion_volume_taken``.
 
 One state per fitted pole (conjugate pairs as 2×2 blocks), one stage per state, each
 reading all states as a tuple (the contract's vector of signals), and one stage for the
@@ -21,6 +23,7 @@ import numpy as np
 import functools
 
 from ..errors import ConfigError
+from ..hydro.cushion_patch import patch_volume_transfer
 from ..hydro.cushion_waves import PatchStateSpace, fit_state_space, steady_volume, volume_transfer
 from ..subsystem import Channel, Contribution, Stage, State, Subsystem, kernel, row_dot
 
@@ -28,6 +31,11 @@ from ..subsystem import Channel, Contribution, Stage, State, Subsystem, kernel, 
 DEFAULT_BAND = (1.0, 20.0)
 #: largest accepted error of the fit, relative to the response's peak over the band
 FIT_TOLERANCE = 0.01
+#: the water models this subsystem takes (cushion.water_response), and what they are
+MODELS = {"strip2d": "2-D strip", "patch3d": "3-D free patch"}
+#: fit frequencies over the band: the strip's closed form costs microseconds a frequency, the
+#: patch's θ quadrature ~0.1 s (its response at speed is smooth on this grid: tests)
+N_OMEGA = {"strip2d": 300, "patch3d": 48}
 
 
 @kernel
@@ -38,30 +46,50 @@ def state_rate(P, ab: int, row: float, x, p_cushion: float, p_ref: float) -> flo
     return P[ab + n * n + i] * (p_cushion - p_ref) + row_dot(P, ab + i * n, x)
 
 
-def fit_for_vessel(vessel, band: tuple[float, float] = DEFAULT_BAND, n_omega: int = 300,
-                   tolerance: float = FIT_TOLERANCE) -> PatchStateSpace:
-    """The fitted 2-D strip response of the vessel's cushion at its speed, per unit beam [m²/Pa].
+def fit_for_vessel(vessel, model: str = "strip2d", band: tuple[float, float] = DEFAULT_BAND,
+                   n_omega: int | None = None, tolerance: float = FIT_TOLERANCE) -> PatchStateSpace:
+    """The fitted response of the water under the vessel's cushion at its speed, per unit beam [m²/Pa].
+
+    Parameters
+    ----------
+    vessel : Vessel
+        Its cushion (ends, beam), environment and speed.
+    model : {"strip2d", "patch3d"}
+        The 2-D strip's V̂/p̂ per unit beam, or the 3-D patch's divided by the beam.
+    band : (float, float)
+        Fit band [rad/s].
+    n_omega : int, optional
+        Fit frequencies, evenly spaced over the band; by default ``N_OMEGA[model]``.
+    tolerance : float
+        Largest accepted max relative error of the fit.
 
     Raises :class:`ConfigError` when no fit reaches ``tolerance`` (at low speed the
     response oscillates quickly in frequency, the waves of the two cushion ends).
     """
     c, env = vessel.cushion, vessel.environment
-    fit = _fit(c.x_aft_m, c.x_fwd_m, vessel.speed_m_s, env.rho_water_kg_m3, env.g_m_s2, band, n_omega, tolerance)
+    fit = _fit(model, c.x_aft_m, c.x_fwd_m, c.beam_m, vessel.speed_m_s, env.rho_water_kg_m3, env.g_m_s2, band,
+               n_omega or N_OMEGA[model], tolerance)
     if fit.max_rel_error > tolerance:
-        raise ConfigError(f"cushion.water_response: \"strip2d\" at {vessel.operation.speed_kn:g} kn: the 2-D "
-                          f"response cannot be fitted within {100 * tolerance:g} % ({100 * fit.max_rel_error:.1f} % "
-                          "at best; the waves of the two cushion ends make it oscillate at low speed): use "
-                          "\"incident\", or a higher speed")
+        raise ConfigError(f"cushion.water_response: \"{model}\" at {vessel.operation.speed_kn:g} kn: the "
+                          f"{MODELS[model]}'s response cannot be fitted within {100 * tolerance:g} % "
+                          f"({100 * fit.max_rel_error:.1f} % at best; the waves of the two cushion ends make it "
+                          "oscillate at low speed): use \"incident\", or a higher speed")
     return fit
 
 
 @functools.lru_cache(maxsize=32)
-def _fit(x_aft: float, x_fwd: float, speed: float, rho: float, g: float, band: tuple[float, float],
-         n_omega: int, tolerance: float) -> PatchStateSpace:
-    # the fit costs a few tenths of a second, and a study's cases repeat it with the same cushion
+def _fit(model: str, x_aft: float, x_fwd: float, beam: float, speed: float, rho: float, g: float,
+         band: tuple[float, float], n_omega: int, tolerance: float) -> PatchStateSpace:
+    # a study's cases repeat the fit with the same cushion: strip2d's costs a few tenths of a
+    # second, patch3d's ~5 s (its transfer function)
     omega = np.linspace(band[0], band[1], n_omega)
-    v, _ = volume_transfer(omega, speed, x_aft, x_fwd, rho=rho, g=g)
-    dc = float(steady_volume(speed, x_aft, x_fwd, rho=rho, g=g))
+    if model == "strip2d":
+        v, _ = volume_transfer(omega, speed, x_aft, x_fwd, rho=rho, g=g)
+        dc = float(steady_volume(speed, x_aft, x_fwd, rho=rho, g=g))
+    else:
+        per_beam = patch_volume_transfer(np.concatenate([[0.0], omega]), speed, x_aft, x_fwd, beam,
+                                         rho=rho, g=g) / beam
+        v, dc = per_beam[1:], float(per_beam[0].real)
     return fit_state_space(omega, v, dc, tolerance=tolerance)
 
 
@@ -73,7 +101,8 @@ class CushionWaves(Subsystem):
     vessel : Vessel
         Its cushion (ends, beam), environment and operation speed.
     fit : PatchStateSpace, optional
-        A fit per unit beam [m²/Pa]; by default :func:`fit_for_vessel`.
+        A fit per unit beam [m²/Pa]; by default :func:`fit_for_vessel` of the vessel's
+        ``cushion.water_response``.
     volume_sum : str
         The summed signal of volume taken from the cushion [m³] to which −V_w is added.
     """
@@ -83,7 +112,7 @@ class CushionWaves(Subsystem):
     def __init__(self, vessel, fit: PatchStateSpace | None = None,
                  volume_sum: str = "cushion_volume_taken") -> None:
         super().__init__(vessel)
-        self.fit = fit if fit is not None else fit_for_vessel(vessel)
+        self.fit = fit if fit is not None else fit_for_vessel(vessel, vessel.cushion.water_response)
         self.volume_sum = volume_sum
         self._names = tuple(f"cushion_wave_x{k}" for k in range(self.fit.order))
 
@@ -108,11 +137,11 @@ class CushionWaves(Subsystem):
 
     def channels(self):
         return (Channel("v_cushion_waves", "m^3", "water pushed down under the cushion by its pressure "
-                        "oscillations (2-D strip, fitted)", "air"),)
+                        "oscillations (fitted response, cushion.water_response)", "air"),)
 
     def equilibrium_parameters(self, trial):
         return {"p_ref": trial.unknowns["p_cushion_eq"]}
 
 
 def make(vessel) -> list[Subsystem]:
-    return [CushionWaves(vessel)] if vessel.cushion.water_response == "strip2d" else []
+    return [CushionWaves(vessel)] if vessel.cushion.water_response in MODELS else []
