@@ -70,10 +70,11 @@ def _parser() -> argparse.ArgumentParser:
     craft.add_argument("--keel-emergence", choices=["stop", "report"], default=None,
                        help="with the linear restoring, a keel out of the water stops the run (stop), or is counted "
                             "in the summary (report) (hull.keel_emergence); default: as the vessel file says")
-    craft.add_argument("--water-response", choices=["incident", "strip2d"], default=None,
+    craft.add_argument("--water-response", choices=["incident", "strip2d", "patch3d"], default=None,
                        help="the water under the cushion: the incident wave over the static depression, or also "
-                            "its 2-D response to the cushion pressure's oscillations (cushion.water_response); "
-                            "default: as the vessel file says")
+                            "its response to the cushion pressure's oscillations, as a 2-D strip (deep side walls) "
+                            "or a 3-D free patch (no walls) (cushion.water_response); default: as the vessel file "
+                            "says")
 
     r = sub.add_parser("run", parents=[common, craft], help="simulate a vessel in a head sea and write an MCAP log",
                        formatter_class=_Formatter,
