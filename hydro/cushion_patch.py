@@ -52,6 +52,9 @@ PANEL_NODES = 16
 #: θ panels per radian per unit of the largest phase (1 + a) max(Ω², 1) of the radial
 #: integrand's oscillation: 0.02 gives ~1e-6 of max|H| over Ω ≤ 34 at a = 0.29 (tests).
 NODES_PER_PHASE = 0.08
+#: Smallest Ω > 0 evaluated: the partial fractions lose ~1e-8 Ω⁻⁴ of H there (5e-5 at
+#: Ω = 0.2); below it NaN (Ω = 0 itself is exact).
+OMEGA_ND_MIN = 0.2
 #: Fewest uniform θ panels on each of the up to six pieces of [0, π].
 MIN_PANELS = 3
 #: Geometric grading of the panels towards each piece's special end: ratio, and how many.
@@ -209,14 +212,17 @@ def nondimensional_patch_response(omega_nd, froude: float, aspect: float, *, res
     Returns
     -------
     complex ndarray
-        H, e^{+iωt}; 1 at Ω = F = 0, → the strip's h(Ω, F) as a → ∞; real at Ω = 0.
+        H, e^{+iωt}; 1 at Ω = F = 0, → the strip's h(Ω, F) as a → ∞ (error ~1/a); real at
+        Ω = 0; NaN for 0 < Ω < ``OMEGA_ND_MIN``.
     """
     om = np.atleast_1d(np.asarray(omega_nd, float))
     froude, aspect = float(froude), float(aspect)
     if np.any(om < 0) or froude < 0 or aspect <= 0 or not np.all(np.isfinite(om)):
         raise ValueError("need omega_nd ≥ 0, froude ≥ 0 and aspect > 0, finite")
-    out = np.empty(om.shape, complex)
+    out = np.full(om.shape, np.nan, complex)
     for i, o in enumerate(om):
+        if 0 < o < OMEGA_ND_MIN:
+            continue
         theta, w_rest, w_fast = _theta_rule(o, froude, aspect, resolution)
         rest, fast = _radial(o, froude, theta, aspect)
         out[i] = 2.0 / (np.pi**2 * aspect) * np.sum((w_rest * rest + w_fast * fast) / (np.cos(theta) * np.sin(theta)) ** 2)
