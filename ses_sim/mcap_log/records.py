@@ -11,6 +11,7 @@ and CRC (:func:`_chunk_records`).
 
 from __future__ import annotations
 
+import functools
 import struct
 import zlib
 from io import BytesIO
@@ -64,6 +65,7 @@ _MSG_HEAD_DTYPE = np.dtype(
 )
 
 
+@functools.lru_cache(maxsize=None)
 def _record_dtype(n_channels: int) -> np.dtype:
     """Packed layout of one MCAP Message record holding a Float64MultiArray.
 
@@ -76,6 +78,8 @@ def _record_dtype(n_channels: int) -> np.dtype:
     -------
     numpy.dtype
         Structured dtype, unaligned, whose itemsize is the full record size [bytes].
+        Made once per size: building it costs about as much as filling a block of
+        records (:func:`_float64_records`).
     """
     return np.dtype(
         _MSG_HEAD_DTYPE.descr
