@@ -3,14 +3,16 @@
 ``PYTHONPATH=. python benchmarks/bench_cushion_waves.py [--quick]``
 
 1. ``ses35`` at 50 kn, the linear model (``ses_sim.analysis.linear``) with
-   ``cushion.water_response = "incident"`` and ``"strip2d"`` (the 2-D pressure-strip
-   response of the water under the cushion, ``ses_sim.subsystems.cushion_waves``):
-   heave, pitch, cushion pressure and bow acceleration RAOs over encounter frequency,
-   their peaks and largest differences, and the cushion mode (``natural_modes``); a
-   figure in the manner of Moulijn (1997), Figs. 10-11 (with and without the
-   interaction);
-2. the cost: a 300 s irregular-sea run with and without, timed alternately, and the
-   real-time factor with the interaction on.
+   ``cushion.water_response = "incident"``, ``"strip2d"`` (the 2-D pressure-strip
+   response of the water under the cushion, the deep-wall limit) and ``"patch3d"`` (the
+   3-D free patch, no walls), both by ``ses_sim.subsystems.cushion_waves``: heave, pitch,
+   cushion pressure and bow acceleration RAOs over encounter frequency, their peaks
+   (over the whole range and near the cushion mode, 6-10.5 rad/s) and largest
+   differences, and the cushion mode (``natural_modes``); a figure in the manner of
+   Moulijn (1997), Figs. 10-11 (with and without the interaction);
+2. the cost: the setup of each fit (its transfer function and vector fit, uncached),
+   and a 300 s irregular-sea run with each model, timed alternately, and the
+   real-time factors.
 
 Writes ``benchmarks/results/bench_cushion_waves.{json,md,png}``.
 """
@@ -27,6 +29,7 @@ from common import RESULTS, best_times_interleaved, machine_info, machine_lines,
 from ses_sim.analysis.linear import linear_rao, natural_modes
 from ses_sim.config import load_vessel, with_value
 from ses_sim.run import RunOptions, irregular_head_sea, simulate
+from ses_sim.subsystems import cushion_waves
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -40,19 +43,30 @@ def _complex(ds, name):
     return ds[name].sel(complex="re").values + 1j * ds[name].sel(complex="im").values
 
 
+MODELS = ("incident", "strip2d", "patch3d")
+LABELS = {"incident": "without the water's response", "strip2d": "2-D strip (deep walls)",
+          "patch3d": "3-D free patch (no walls)"}
+#: the band of the cushion mode's peaks [rad/s]
+MODE_BAND = (6.0, 10.5)
+
+
 def raos(vessels: dict, omega_e: np.ndarray) -> dict:
     speed = vessels["incident"].speed_m_s
     omega = (-1 + np.sqrt(1 + 4 * speed * omega_e / G)) / (2 * speed / G)
     out = {k: {ch: _complex(linear_rao(v, omega, above_data="tail"), ch) for ch in CHANNELS}
            for k, v in vessels.items()}
+    band = (omega_e >= MODE_BAND[0]) & (omega_e <= MODE_BAND[1])
     summary = {}
     for ch in CHANNELS:
-        a, b = np.abs(out["incident"][ch]), np.abs(out["strip2d"][ch])
-        diff = np.abs(out["strip2d"][ch] - out["incident"][ch])
-        summary[ch] = {"peak_incident": float(a.max()), "at_incident": float(omega_e[a.argmax()]),
-                       "peak_strip2d": float(b.max()), "at_strip2d": float(omega_e[b.argmax()]),
-                       "max_difference_of_peak": float(diff.max() / a.max()),
-                       "at_max_difference": float(omega_e[diff.argmax()])}
+        base = np.abs(out["incident"][ch])
+        summary[ch] = {}
+        for k in MODELS:
+            a = np.abs(out[k][ch])
+            diff = np.abs(out[k][ch] - out["incident"][ch])
+            summary[ch][k] = {"peak": float(a.max()), "at": float(omega_e[a.argmax()]),
+                              "peak_mode_band": float(a[band].max()), "at_mode_band": float(omega_e[band][a[band].argmax()]),
+                              "max_difference_of_peak": float(diff.max() / base.max()),
+                              "at_max_difference": float(omega_e[diff.argmax()])}
     modes = {}
     for k, v in vessels.items():
         found = [lam for lam, _ in natural_modes(v) if 5 < abs(lam.imag) < 10 and -lam.real / abs(lam) < 0.3]
@@ -66,18 +80,29 @@ def figure(res: dict, path) -> None:
     w = np.array(res["omega_e"])
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
     for ax, (ch, label) in zip(axes.ravel(), CHANNELS.items()):
-        for k, style in (("incident", "-"), ("strip2d", "--")):
-            ax.plot(w, res["curves"][k][ch], style, label={"incident": "without the water's response",
-                                                          "strip2d": "with it (2-D strip)"}[k])
+        for k, style in zip(MODELS, ("-", "--", "-.")):
+            ax.plot(w, res["curves"][k][ch], style, label=LABELS[k])
         ax.set(ylabel=label)
         ax.grid(alpha=0.3)
     for ax in axes[1]:
         ax.set(xlabel="encounter frequency ω_e [rad/s]")
     axes[0, 0].legend()
-    fig.suptitle("ses35 at 50 kn, linear model: with and without the cushion-generated waves")
+    fig.suptitle("ses35 at 50 kn, linear model: the water's response to the cushion pressure, three models")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def setup_cost(vessels: dict) -> dict:
+    """Wall time of each fit from nothing (transfer function on the fit grid, vector fit), and its order and error."""
+    out = {}
+    for k in MODELS[1:]:
+        cushion_waves._fit.cache_clear()
+        t0 = time.perf_counter()
+        fit = cushion_waves.fit_for_vessel(vessels[k], k)
+        out[k] = {"wall_s": time.perf_counter() - t0, "order": fit.order, "max_rel_error": fit.max_rel_error,
+                  "n_omega": cushion_waves.N_OMEGA[k]}
+    return out
 
 
 def cost(vessels: dict, duration_s: float, repeats: int) -> dict:
@@ -86,30 +111,42 @@ def cost(vessels: dict, duration_s: float, repeats: int) -> dict:
     for v in vessels.values():                    # compile and fit outside the timing
         simulate(v, sea, RunOptions(duration_s=1.0, progress=False))
     best = best_times_interleaved({k: (lambda v=v: simulate(v, sea, options)) for k, v in vessels.items()}, repeats)
-    return {"duration_s": duration_s, "wall_s": best, "ratio": best["strip2d"] / best["incident"],
-            "real_time_factor_strip2d": duration_s / best["strip2d"]}
+    return {"duration_s": duration_s, "wall_s": best,
+            "ratio": {k: best[k] / best["incident"] for k in MODELS[1:]},
+            "real_time_factor": {k: duration_s / best[k] for k in MODELS}}
 
 
 def report(res: dict) -> str:
     lines = ["# Cushion-generated waves on ses35 (50 kn): effect on the RAOs, and cost", ""]
     lines += machine_lines(res, "minimum of interleaved repeats")
     lines += ["Linear model over ω_e = 0.5-16 rad/s (the hull's coefficients continued above the BEM data), "
-              "`cushion.water_response` `incident` against `strip2d`. The time loop gives the same within 1 % "
-              "(tests/test_cushion_water_response.py).", "",
-              "| channel | peak without [at ω_e] | peak with [at ω_e] | largest difference / peak [at ω_e] |",
-              "|---|---|---|---|"]
+              "`cushion.water_response` `incident`, `strip2d` (the 2-D strip: the limit of infinitely deep side "
+              "walls) and `patch3d` (the 3-D free patch, 8 m × 28 m, no walls). The time loop gives the linear "
+              "model's within 1 % with either (tests/test_cushion_water_response.py). Peak [at ω_e rad/s], over "
+              f"the whole range and near the cushion mode ({MODE_BAND[0]:g}-{MODE_BAND[1]:g} rad/s):", "",
+              "| channel | incident | strip2d | patch3d | incident, mode band | strip2d, mode band | patch3d, mode band |",
+              "|---|---|---|---|---|---|---|"]
     for ch, s in res["raos"]["summary"].items():
-        lines.append(f"| {ch} | {s['peak_incident']:.4g} [{s['at_incident']:.2f}] | {s['peak_strip2d']:.4g} "
-                     f"[{s['at_strip2d']:.2f}] | {s['max_difference_of_peak']:.3f} [{s['at_max_difference']:.2f}] |")
+        whole = " | ".join(f"{s[k]['peak']:.4g} [{s[k]['at']:.2f}]" for k in MODELS)
+        band = " | ".join(f"{s[k]['peak_mode_band']:.4g} [{s[k]['at_mode_band']:.2f}]" for k in MODELS)
+        lines.append(f"| {ch} | {whole} | {band} |")
+    lines += ["", "Largest difference from `incident` / its peak [at ω_e]: " + "; ".join(
+        f"{ch} {s['strip2d']['max_difference_of_peak']:.3f} [{s['strip2d']['at_max_difference']:.2f}] (strip2d), "
+        f"{s['patch3d']['max_difference_of_peak']:.3f} [{s['patch3d']['at_max_difference']:.2f}] (patch3d)"
+        for ch, s in res["raos"]["summary"].items()) + "."]
     m = res["raos"]["cushion_mode"]
-    lines += ["", f"Cushion mode (natural_modes): {m['incident']['omega_rad_s']:.3f} rad/s, ζ "
-              f"{m['incident']['zeta']:.3f} without; {m['strip2d']['omega_rad_s']:.3f} rad/s, ζ "
-              f"{m['strip2d']['zeta']:.3f} with the water's response.", "",
-              "![RAOs with and without](bench_cushion_waves.png)", "",
-              f"Cost: a {res['cost']['duration_s']:g} s JONSWAP run (Hs 0.5 m, Tp 6 s) end to end takes "
-              f"×{res['cost']['ratio']:.2f} with the interaction on "
-              f"({res['cost']['wall_s']['strip2d']:.2f} s against {res['cost']['wall_s']['incident']:.2f} s): "
-              f"×{res['cost']['real_time_factor_strip2d']:.0f} real time."]
+    lines += ["", "Cushion mode (natural_modes, the coupled eigenvalue): " + "; ".join(
+        f"{k} {m[k]['omega_rad_s']:.3f} rad/s, ζ {m[k]['zeta']:.3f}" for k in MODELS) + ".", "",
+              "![RAOs, three models](bench_cushion_waves.png)", ""]
+    su = res["setup"]
+    lines += ["Setup (the fit from nothing, once per process and speed, then cached): " + "; ".join(
+        f"{k} {su[k]['wall_s']:.2f} s ({su[k]['n_omega']} frequencies, order {su[k]['order']}, "
+        f"{100 * su[k]['max_rel_error']:.2f} %)" for k in MODELS[1:]) + ".", ""]
+    c = res["cost"]
+    lines += [f"Run cost: a {c['duration_s']:g} s JONSWAP run (Hs 0.5 m, Tp 6 s) end to end takes "
+              + ", ".join(f"×{c['ratio'][k]:.2f} with {k} ({c['wall_s'][k]:.2f} s)" for k in MODELS[1:])
+              + f" against {c['wall_s']['incident']:.2f} s without; real-time factors "
+              + ", ".join(f"{k} ×{c['real_time_factor'][k]:.0f}" for k in MODELS) + "."]
     return "\n".join(lines) + "\n"
 
 
@@ -119,8 +156,9 @@ def main() -> None:
     args = parser.parse_args()
     t0 = time.perf_counter()
     base = load_vessel("ses35")
-    vessels = {"incident": base, "strip2d": with_value(base, "cushion.water_response", "strip2d", "bench")}
+    vessels = {k: with_value(base, "cushion.water_response", k, "bench") for k in MODELS}
     res = {"machine": machine_info(), "versions": versions(), "quick": args.quick}
+    res["setup"] = setup_cost(vessels)
     res["raos"] = raos(vessels, np.linspace(0.5, 16.0, 311))
     figure(res["raos"], RESULTS / "bench_cushion_waves.png")
     res["cost"] = cost(vessels, 60.0 if args.quick else 300.0, 2 if args.quick else 3)
