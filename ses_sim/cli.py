@@ -130,8 +130,9 @@ def _parser() -> argparse.ArgumentParser:
                     "the hydro data's wave frequencies reach; above the data the linear model continues the hull "
                     "coefficients with their assumed tails)")
     ra.add_argument("--n-omega", type=int, default=30, help="number of frequencies")
-    ra.add_argument("--steepness", type=float, nargs="+", default=[0.01, 0.03, 0.05], metavar="KA",
-                    help="wave steepnesses kA of the time-domain runs")
+    ra.add_argument("--steepness", type=float, nargs="+", default=None, metavar="KA",
+                    help="wave steepnesses kA of the time-domain runs (default: 0.01 0.03 0.05 for a ship, "
+                         "0.001 0.002 0.004 for a barge)")
     ra.add_argument("--linear", action="store_true", help="the linear model only (no time-domain runs)")
     ra.add_argument("--settle", type=float, default=60.0, help="simulated time each run settles before the analysis [s]")
     ra.add_argument("--window-periods", type=int, default=10, help="encounter periods in each analysis window")
@@ -458,7 +459,8 @@ def _cmd_rao(args) -> int:
 
     from .hydro.complex_values import merge_complex
     from .analysis.plots import RAO_PANELS, barge_rao_panels, plot_raos, rao_table
-    from .analysis.rao import RaoOptions, default_frequencies, rao_set, settle_channels, wave_frequency_of
+    from .analysis.rao import (RaoOptions, default_frequencies, default_steepness, rao_set, settle_channels,
+                               wave_frequency_of)
     from .config import load_vessel
     from .errors import ConfigError
 
@@ -496,7 +498,8 @@ def _cmd_rao(args) -> int:
         linear_split.to_netcdf(paths["nc"])
     else:
         options = RaoOptions(settle_s=args.settle, window_periods=args.window_periods, dt_s=args.dt)
-        td_split = rao_set(vessel, omega, args.steepness, options, workers=args.workers, progress=not args.quiet)
+        steepness = args.steepness if args.steepness is not None else default_steepness(vessel)
+        td_split = rao_set(vessel, omega, steepness, options, workers=args.workers, progress=not args.quiet)
         # one file: the time-domain set at its root, the linear model of the same frequencies in group "linear"
         td_split.to_netcdf(paths["nc"])
         linear_split.to_netcdf(paths["nc"], mode="a", group="linear")

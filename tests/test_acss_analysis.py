@@ -109,3 +109,16 @@ def test_stats_command_of_a_barge_log(tmp_path):
     assert {"p_cushion", "bow", "middle", "stern", "deck_edge"} <= set(ds.channel.values)
     assert float(ds.sel(channel="deck_edge").iso_wk_rms) > 0.0 and "MSDV" in r.stdout
     assert (tmp_path / "b_stats.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_rao_command_of_the_barge_with_its_defaults(tmp_path):
+    """Its default steepnesses and frequencies keep the waves shallow against the walls: every case runs."""
+    r = ses_sim_cli("rao", "acss-barge", "--n-omega", "2", "--settle", "10", "--out", "b", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "6 cases: 6 completed" in r.stdout, r.stdout
+    ds = xr.load_dataset(tmp_path / "b.nc")
+    assert list(ds.steepness.values) == [0.001, 0.002, 0.004]
+    r = ses_sim_cli("rao", "acss-barge", "--omega-e", "0.5", "3", "--n-omega", "3", "--steepness", "0.01",
+                    cwd=tmp_path)
+    assert r.returncode == 2 and "--steepness" in r.stderr and "walls' bottoms" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

@@ -1,6 +1,6 @@
 """A run killed with SIGKILL half-way leaves a log whose finished chunks read back.
 
-The log is written beside its path, as ``STEM.PID.partial.mcap``, and renamed into place
+The log is written beside its path, as ``STEM.PID-N.partial.mcap``, and renamed into place
 when it ends; a killed process cannot rename, so the path keeps what it held.
 """
 
@@ -78,7 +78,7 @@ def test_sigkilled_run_leaves_a_readable_log(tmp_path):
             child.kill()
     assert child.returncode == -signal.SIGKILL
     assert not path.exists()
-    path = tmp_path / f"killed.{child.pid}.partial.mcap"
+    (path,) = tmp_path.glob(f"killed.{child.pid}-*.partial.mcap")
     assert not path.read_bytes().endswith(MAGIC)  # no footer: killed, not closed
 
     with pytest.warns(RuntimeWarning, match="incomplete"):
@@ -123,10 +123,13 @@ def test_killed_ses_sim_run_keeps_its_finished_chunks(tmp_path):
     cmd = [sys.executable, "-m", "ses_sim", "run", "--duration", "3600", "--dt", "0.0025",
            "--quiet", "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    partial = tmp_path / f"killed.{proc.pid}.partial.mcap"
+    def partial():
+        found = list(tmp_path.glob(f"killed.{proc.pid}-*.partial.mcap"))
+        return found[0] if found else None
+
     try:
         deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and (not partial.exists() or partial.stat().st_size < 3_000_000):
+        while time.monotonic() < deadline and (partial() is None or partial().stat().st_size < 3_000_000):
             assert proc.poll() is None, "the run ended before it could be killed"
             time.sleep(0.05)
         os.kill(proc.pid, signal.SIGKILL)
@@ -137,7 +140,7 @@ def test_killed_ses_sim_run_keeps_its_finished_chunks(tmp_path):
     assert proc.returncode == -signal.SIGKILL
     assert out.read_bytes() == older  # never half-replaced
     with pytest.warns(RuntimeWarning, match="incomplete"):
-        ds = read_log(partial)
+        ds = read_log(partial())
     t = ds.time.values
     assert t[0] == 0.0 and 1.0 < t[-1] < 3600.0
     assert np.all(np.abs(np.diff(t) - 0.01) < 1e-9)  # no sample lost inside what was read

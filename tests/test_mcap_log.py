@@ -627,3 +627,46 @@ def test_one_flipped_byte_loses_one_chunk_only(tmp_path):
     # and the replay reads the same way
     with pytest.warns(RuntimeWarning, match="corrupt chunk"):
         assert replay_to_rrd(bad, tmp_path / "damaged.rrd").stat().st_size > 0
+
+
+def test_a_failed_log_leaves_a_log_another_writer_closed_at_the_path_since(tmp_path):
+    """Two writers of one new path: the one that fails after the other closed does not replace its log."""
+    path = tmp_path / "run.mcap"
+    a = LogWriter(path, {"state": (NAMES, UNITS)}, META, chunk_size=2048)
+    b = LogWriter(path, {"state": (NAMES, UNITS)}, META, chunk_size=2048)
+    v = np.random.default_rng(5).standard_normal((300, 4))
+    b.write("state", np.arange(300) * 0.01, v)
+    a.write("state", np.arange(10) * 0.01, v[:10])
+    b.close()
+    a.abort()
+    assert np.array_equal(_values(read_log(path)), v)  # b's complete log
+    assert not list(tmp_path.glob("*partial*"))
+
+
+def test_a_failure_inside_the_context_aborts_and_keeps_the_older_log(tmp_path):
+    path = tmp_path / "run.mcap"
+    t, v = _write(path)
+    older = path.read_bytes()
+    with pytest.raises(KeyboardInterrupt):
+        with LogWriter(path, {"state": (NAMES, UNITS)}, META, chunk_size=2048) as w:
+            w.write("state", np.arange(50) * 0.01, v[:50])
+            raise KeyboardInterrupt
+    assert path.read_bytes() == older and not list(tmp_path.glob("*partial*"))
+
+
+def test_a_log_whose_rename_fails_stays_under_its_partial_name(tmp_path):
+    """After a failure the path became a folder: the first error is the one raised, the log so far stays."""
+    import warnings
+
+    path = tmp_path / "run.mcap"
+    w = LogWriter(path, {"state": (NAMES, UNITS)}, META, chunk_size=2048)
+    v = np.random.default_rng(6).standard_normal((300, 4))
+    w.write("state", np.arange(300) * 0.01, v)
+    path.mkdir()
+    (path / "x").write_text("not empty")  # a folder os.replace cannot take
+    w.abort()
+    assert path.is_dir()
+    (partial,) = tmp_path.glob("run.*.partial.mcap")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        assert read_log(partial).sizes["time"] > 0

@@ -37,6 +37,19 @@ SETTLE_CHANNELS = ("heave", "pitch", "p_cushion")
 SEAL_GAPS = {"bow": "gap_bow", "stern": "gap_stern"}
 
 
+#: the default steepnesses kA of a ship's RAO set, and of a barge's (small: its walls are a few cm deep)
+DEFAULT_STEEPNESS = (0.01, 0.03, 0.05)
+BARGE_STEEPNESS = (0.001, 0.002, 0.004)
+#: a barge's default frequencies start where the steepest default wave's amplitude is this share of the
+#: walls' depth (longer waves of the same kA would uncover their bottoms)
+BARGE_AMPLITUDE_SHARE = 0.1
+
+
+def default_steepness(vessel: Vessel | AcssVessel) -> tuple[float, ...]:
+    """:data:`DEFAULT_STEEPNESS`, or :data:`BARGE_STEEPNESS` for a barge."""
+    return BARGE_STEEPNESS if isinstance(vessel, AcssVessel) else DEFAULT_STEEPNESS
+
+
 def settle_channels(vessel: Vessel | AcssVessel) -> tuple[str, ...]:
     """:data:`SETTLE_CHANNELS`; a barge's heave, pitch and the pressure of each of its cushions."""
     if isinstance(vessel, AcssVessel):
@@ -154,7 +167,7 @@ def case_result(case: RaoCase) -> dict:
 
 def default_frequencies(vessel: Vessel, n: int = 30, omega_e_min: float = 0.3) -> np.ndarray:
     """``n`` wave frequencies [rad/s] whose encounter frequencies span ``omega_e_min`` to the top (a barge:
-    its data's frequencies from ``omega_e_min`` on).
+    its data's frequencies, from where :data:`BARGE_STEEPNESS`'s waves stay shallow against its walls).
 
     The top is 1.5 × the cushion resonance (the highest mode of
     :func:`ses_sim.analysis.linear.natural_modes`, ride control off),
@@ -163,7 +176,10 @@ def default_frequencies(vessel: Vessel, n: int = 30, omega_e_min: float = 0.3) -
     """
     if isinstance(vessel, AcssVessel):  # zero speed, up to the coupled data's top
         omega = vessel.omega_rad_s()
-        return np.linspace(max(omega_e_min, omega[0]), omega[-1], n)
+        g = vessel.environment.g_m_s2
+        # amplitude kA g/ω² of the steepest default wave at most a share of the walls' depth
+        shallow = math.sqrt(max(BARGE_STEEPNESS) * g / (BARGE_AMPLITUDE_SHARE * vessel.barge.draft_m))
+        return np.linspace(max(omega_e_min, omega[0], shallow), omega[-1], n)
     from .linear import natural_modes
 
     g, u = vessel.environment.g_m_s2, vessel.speed_m_s
@@ -242,7 +258,12 @@ def _barge_setup(vessel: AcssVessel, seas, options: RaoOptions):
 
     data, sha256 = read_acss_data(vessel)
     for sea in seas:
-        check_acss_sea(sea, data)
+        try:
+            check_acss_sea(sea, data)
+        except ConfigError as err:  # said for a run's --height; here it is the steepness and the frequency
+            reason = str(err).removeprefix("sea: ").split(": a smaller")[0].split(": lower")[0]
+            raise ConfigError(f"--steepness, --omega-e: kA {sea.amplitude[0] * sea.wavenumber[0]:.3g} at "
+                              f"{sea.omega[0]:.3g} rad/s: {reason}: smaller steepnesses or higher frequencies") from None
     model = cached_acss_model(vessel, data, sha256, options.dt_s)
     return (lambda: model.code), model.layout.channels
 

@@ -7,6 +7,8 @@ footer, :meth:`LogWriter.abort` leaves an older log at the path untouched.
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import os
 import re
 import struct
@@ -55,6 +57,10 @@ def _check_str_dict(name: str, data: dict[str, str]) -> None:
         raise TypeError(f"metadata {name!r}: the name, keys and values must be str")
 
 
+#: writers opened in this process: each one's partial file has its own name
+_WRITERS = itertools.count()
+
+
 class LogWriter:
     """Incremental writer of one run log.
 
@@ -85,8 +91,10 @@ class LogWriter:
 
     Notes
     -----
-    Use as a context manager: the log is closed (summary and footer written) also
-    when the run raises, so a run failing half-way leaves a complete file.
+    Use as a context manager: the log is closed (summary and footer written) when the
+    block ends, also when it raises, and renamed into place; when it raised, an older
+    log at the path stays as it was (as after :meth:`abort`), so it is never replaced by
+    a cut one.
     """
 
     def __init__(
@@ -141,12 +149,12 @@ class LogWriter:
         self._compressor = zstandard.ZstdCompressor(level=compression_level)
         # The log is written beside the path and renamed into place when it ends, so a
         # file at the path is never half-replaced: an older log there is replaced only by
-        # a complete one. A process killed outright leaves STEM.PID.partial.mcap, readable
-        # up to its last complete chunk (the suffix kept, for the tools that go by it).
-        self._path = os.fspath(path)
-        self._replaces = os.path.exists(self._path)
+        # a complete one. A process killed outright leaves STEM.PID-N.partial.mcap (N
+        # counts this process's writers), readable up to its last complete chunk (the
+        # suffix kept, for the tools that go by it).
+        self._path = os.path.abspath(os.fspath(path))
         stem, suffix = os.path.splitext(self._path)
-        self._writing = f"{stem}.{os.getpid()}.partial{suffix}"
+        self._writing = f"{stem}.{os.getpid()}-{next(_WRITERS)}.partial{suffix}"
         self._file = open(self._writing, "wb")
         self._closed = False
         # Per group: channel id, record dtype, samples written so far.
@@ -397,6 +405,10 @@ class LogWriter:
 
         Calling it again does nothing.
         """
+        self._finish(failed=False)
+
+    def _finish(self, failed: bool) -> None:
+        """Write the tail and close; then rename into place, or after a failure settle as :meth:`abort` does."""
         if self._closed:
             return
         self._closed = True
@@ -404,24 +416,35 @@ class LogWriter:
             self._write_chunk()
             self._file.write(_serialise(DataEnd(data_section_crc=0)))
             self._write_summary()
-        finally:
+        except BaseException:  # a full disk at the end, an interrupt: as after any failure
             self._file.close()
-        os.replace(self._writing, self._path)
+            self._settle_after_failure()
+            raise
+        self._file.close()
+        if failed:
+            self._settle_after_failure()
+        else:
+            os.replace(self._writing, self._path)
 
     def abort(self) -> None:
-        """Stop writing after a failure: an older log at the path stays as it was.
+        """Stop writing after a failure: a file at the path (an older log) stays as it was.
 
         Without one, the log so far moves to the path, readable up to its last complete
-        chunk; beside an older log it is removed.
+        chunk; beside one it is removed.
         """
         if self._closed:
             return
         self._closed = True
         self._file.close()
-        if self._replaces:
-            os.unlink(self._writing)
-        else:
-            os.replace(self._writing, self._path)
+        self._settle_after_failure()
+
+    def _settle_after_failure(self) -> None:
+        # decided now, not when the log was opened: another run may have closed its log there since
+        with contextlib.suppress(OSError):  # else the partial file stays; the failure is what to report
+            if os.path.isfile(self._path):
+                os.unlink(self._writing)
+            else:
+                os.replace(self._writing, self._path)
 
     def _write_summary(self) -> None:
         summary_start = self._file.tell()
@@ -484,5 +507,5 @@ class LogWriter:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        self.close()
+        self._finish(failed=exc_type is not None)
 
