@@ -84,9 +84,10 @@ Limits and signs
 - End elevations: the same partial fractions with the weights (e^{iK} − 1)/(iK)
   (forward end) and (1 − e^{−iK})/(iK) (aft end) in place of S̃².
 
-Assumptions: linear, deep water, 2-D (no side leakage of waves; the side hulls are
-not modelled as walls), uniform pressure over the strip, inviscid. See
-docs/model.md, "Cushion-generated waves" for the derivation in full.
+Assumptions: linear, deep water, 2-D (no side leakage of waves: the limit of infinitely
+deep side walls), uniform pressure over the strip, inviscid. The 3-D free patch (no
+walls) is :mod:`ses_sim.hydro.cushion_patch`. See docs/model.md, "Cushion-generated
+waves" for the derivation in full.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ The state is the cushion's air mass; the adiabatic law gives the pressure from m
 and volume. The volume is the footprint times the air height above the depressed
 inner water level, less the incident wave under the footprint and the volumes other
 subsystems take from it (the summed signal ``cushion_volume_taken``: the stern bag's,
-and the cushion-generated waves' with ``cushion.water_response = "strip2d"``). The
+and the cushion-generated waves' with ``cushion.water_response = "strip2d"`` or ``"patch3d"``). The
 footprint runs from the bag's lower edge to the forward end the bow fingers give
 (longer when they bend back). The uniform pressure lifts the craft at the footprint's
 centroid. Air flows in and out through the summed signal
@@ -112,7 +112,7 @@ class Cushion(Subsystem):
         # q_outflow_cushion: volume flows from the cushion to the atmosphere (seal gaps,
         # vents), all at the cushion's outflow density
         # cushion_volume_taken: volumes that are not the cushion's air (the stern bag's; the
-        # water its pressure pushes down, with cushion.water_response = "strip2d", negative)
+        # water its pressure pushes down, with cushion.water_response = "strip2d" or "patch3d", negative)
         return ("mdot_cushion", "q_outflow_cushion", "q_fan_cushion", "mdot_fan_cushion", "cushion_volume_taken")
 
     def contributions(self):
