@@ -64,7 +64,8 @@ def raos(vessels: dict, omega_e: np.ndarray) -> dict:
             a = np.abs(out[k][ch])
             diff = np.abs(out[k][ch] - out["incident"][ch])
             summary[ch][k] = {"peak": float(a.max()), "at": float(omega_e[a.argmax()]),
-                              "peak_mode_band": float(a[band].max()), "at_mode_band": float(omega_e[band][a[band].argmax()]),
+                              "peak_mode_band": float(a[band].max()),
+                              "at_mode_band": float(omega_e[band][a[band].argmax()]),
                               "max_difference_of_peak": float(diff.max() / base.max()),
                               "at_max_difference": float(omega_e[diff.argmax()])}
     modes = {}
@@ -124,7 +125,8 @@ def report(res: dict) -> str:
               "walls) and `patch3d` (the 3-D free patch, 8 m × 28 m, no walls). The time loop gives the linear "
               "model's within 1 % with either (tests/test_cushion_water_response.py). Peak [at ω_e rad/s], over "
               f"the whole range and near the cushion mode ({MODE_BAND[0]:g}-{MODE_BAND[1]:g} rad/s):", "",
-              "| channel | incident | strip2d | patch3d | incident, mode band | strip2d, mode band | patch3d, mode band |",
+              "| channel | incident | strip2d | patch3d | incident, mode band | strip2d, mode band "
+              "| patch3d, mode band |",
               "|---|---|---|---|---|---|---|"]
     for ch, s in res["raos"]["summary"].items():
         whole = " | ".join(f"{s[k]['peak']:.4g} [{s[k]['at']:.2f}]" for k in MODELS)

@@ -32,11 +32,17 @@ integral is closed-form as in 2-D: partial fractions of 1/(m² D̃) in 1/m², 1/
 (C(z) = ∫₀^∞ cos m/(m − z) dm in E₁ or Si, Ci), whose divergent parts cancel because
 Σcₙ = Σcₙλₙ² = 0 and the partial-fraction coefficients of 1/m and 1/(m − r_j) sum to
 zero. At ω = 0 (the steady value) 1/(m³(1 − F²c²m)) adds FP∫ Σcₙ cos λₙm / m³ =
-½ Σ cₙ λₙ² ln λₙ. Only θ is integrated numerically, by Gauss–Legendre panels;
-where the two roots of the rays c < 0 merge (Ω F c = −1/4, the 2-D singularity,
-which exists for τ = Uω/g > 1/4) R has an integrable inverse-square-root singularity,
-removed by the substitution θ = θ* ∓ Δ u². Accuracy: see :data:`NODES_PER_PHASE`
-and tests/test_cushion_patch.py (against a brute-force double integral).
+½ Σ cₙ λₙ² ln λₙ. Only θ is integrated numerically, by Gauss–Legendre panels
+(:func:`_theta_rule`): graded at θ = 0, π/2, π and the diagonals |c| = a|s| (log
+singularities of R/(c²s²)); where the two roots of the rays c < 0 merge (Ω F c = −1/4,
+the 2-D singularity, which exists for τ = Uω/g > 1/4) R has an integrable
+inverse-square-root singularity, removed by the substitution θ = θ* ∓ Δ u²; the large
+root's oscillating terms near θ = π/2 are integrated in ψ = 1/c².
+
+Accuracy (tests/test_cushion_patch.py): a brute-force Cartesian double integral agrees
+within its own error (1–4e-4); doubling the θ panels changes H by < 1e-6 of its peak
+for ``ses35`` at 50 kn over 0–20 rad/s; the static limit to 1e-7. About 0.1 s a
+frequency there. NaN for 0 < Ω < :data:`OMEGA_ND_MIN`.
 """
 
 from __future__ import annotations
@@ -49,13 +55,13 @@ from .cushion_waves import GRAVITY, RHO_WATER, _check_strip, _cos_sin_integrals,
 _COEF = np.array([1.0, -1.0, -1.0, 0.5, 0.5])
 #: Gauss–Legendre nodes per θ panel.
 PANEL_NODES = 16
-#: θ panels per radian per unit of the largest phase (1 + a) max(Ω², 1) of the radial
-#: integrand's oscillation: 0.02 gives ~1e-6 of max|H| over Ω ≤ 34 at a = 0.29 (tests).
+#: θ panels per radian per unit of 4 (1 + a) max(Ω², 1), the largest phase of the radial
+#: integrand's waves: 0.08 gives < 1e-6 of max|H| over Ω ≤ 34 at a = 0.29 (tests).
 NODES_PER_PHASE = 0.08
 #: Smallest Ω > 0 evaluated: the partial fractions lose ~1e-8 Ω⁻⁴ of H there (5e-5 at
 #: Ω = 0.2); below it NaN (Ω = 0 itself is exact).
 OMEGA_ND_MIN = 0.2
-#: Fewest uniform θ panels on each of the up to six pieces of [0, π].
+#: Fewest uniform θ panels on each piece of [0, π] (:func:`_theta_rule`).
 MIN_PANELS = 3
 #: Geometric grading of the panels towards each piece's special end: ratio, and how many.
 GRADING = 0.25
@@ -225,7 +231,8 @@ def nondimensional_patch_response(omega_nd, froude: float, aspect: float, *, res
             continue
         theta, w_rest, w_fast = _theta_rule(o, froude, aspect, resolution)
         rest, fast = _radial(o, froude, theta, aspect)
-        out[i] = 2.0 / (np.pi**2 * aspect) * np.sum((w_rest * rest + w_fast * fast) / (np.cos(theta) * np.sin(theta)) ** 2)
+        q = (w_rest * rest + w_fast * fast) / (np.cos(theta) * np.sin(theta)) ** 2
+        out[i] = 2.0 / (np.pi**2 * aspect) * np.sum(q)
     out[om == 0] = out[om == 0].real
     return out.reshape(np.shape(omega_nd))
 
