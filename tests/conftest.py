@@ -91,3 +91,19 @@ def rrd_static(path, entity, component):
         if chunk.is_static and component in batch.schema.names:
             return batch.column(component).to_pylist()[0]
     raise AssertionError(f"no static {component} on {entity}")
+
+
+def assert_within_welch_band(stats, min_significant: int, m0_rel: float) -> None:
+    """Each channel's linear prediction |RAO|² S lies within the Welch confidence band at ≥ 90 % of the
+    frequencies where it is above 5 % of its peak (at least ``min_significant`` of them), and the
+    variances agree within ``m0_rel`` where the prediction exists."""
+    for name in stats.channel.values:
+        c = stats.sel(channel=name)
+        lin = c.linear_spectrum.values
+        significant = np.isfinite(lin) & (lin > 0.05 * np.nanmax(lin))
+        assert significant.sum() >= min_significant, (name, significant.sum())
+        inside = (lin >= c.spectrum_lower.values) & (lin <= c.spectrum_upper.values)
+        assert inside[significant].mean() >= 0.9, (name, inside[significant].mean())
+        m0_td = np.trapezoid(np.where(np.isfinite(lin), c.spectrum.values, 0.0), stats.omega_e.values)
+        m0_lin = np.trapezoid(np.nan_to_num(lin), stats.omega_e.values)
+        assert abs(m0_td / m0_lin - 1.0) <= m0_rel, (name, m0_td / m0_lin)

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from conftest import ses_sim_cli
+from conftest import assert_within_welch_band, ses_sim_cli
 from ses_sim import waves
 from ses_sim.acss import acss_linear_rao, cached_acss_model, read_acss_data, run_acss
 from ses_sim.acss_config import load_acss
@@ -82,16 +82,7 @@ def test_irregular_response_of_the_barge_matches_its_linear_prediction_within_th
     stats = st.statistics_of(run.traces, vessel, sea, 30.0, st.barge_stations(vessel), st.barge_channels(vessel),
                              segment_s=40.0)
     assert list(stats.channel.values) == ["wave_origin", "heave", "pitch", "p_cushion", "bow", "middle", "stern"]
-    for name in stats.channel.values:
-        c = stats.sel(channel=name)
-        lin = c.linear_spectrum.values
-        significant = np.isfinite(lin) & (lin > 0.05 * np.nanmax(lin))
-        assert significant.sum() >= 7, (name, significant.sum())
-        inside = (lin >= c.spectrum_lower.values) & (lin <= c.spectrum_upper.values)
-        assert inside[significant].mean() >= 0.9, (name, inside[significant].mean())
-        m0_td = np.trapezoid(np.where(np.isfinite(lin), c.spectrum.values, 0.0), stats.omega_e.values)
-        m0_lin = np.trapezoid(np.nan_to_num(lin), stats.omega_e.values)
-        assert m0_td == pytest.approx(m0_lin, rel=0.1), name
+    assert_within_welch_band(stats, min_significant=7, m0_rel=0.1)
     # the wave at the origin has the sea's own Hs (4σ; the sea as made, its spectrum cut at the data's top)
     made = waves.sea_statistics(sea)["hs_m"]
     assert float(stats.sel(channel="wave_origin").significant) == pytest.approx(made, rel=0.05)

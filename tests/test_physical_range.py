@@ -39,7 +39,10 @@ def test_keel_out_of_the_water_stops_the_run(ses35, tmp_path):
 
 
 def test_a_keel_out_at_one_end_stops_a_linear_run(ses35, tmp_path):
-    """Trimmed 2.5 deg bow down, the stern end of the keel is out and the stern seal station still in."""
+    """Trimmed 2.5 deg bow down, the keel's aft station is out and the stern seal station still in.
+
+    The fore and aft stations of a box hull are its section table's end slices, half a slice
+    (35 m / 40 / 2) in from the ends."""
     import math
 
     from ses_sim.config import with_value
@@ -50,13 +53,14 @@ def test_a_keel_out_at_one_end_stops_a_linear_run(ses35, tmp_path):
     r = simulate(ses35, waves.calm(), options, log_path=tmp_path / "keel_end.mcap")
     assert r.status == DIVERGED and "a keel left the water" in r.message and "t = 0.000 s" in r.message
     # by hand: at x the keel lies T − z3 + x z5 below the calm water (motions from the equilibrium draft)
-    depth = {x: r.equilibrium.draft_m + x * pitch for x in (-17.5, -14.0, 14.0, 17.5)}
-    assert depth[-17.5] < 0.0 < depth[-14.0]
+    end = 17.5 - 35.0 / 40 / 2
+    depth = {x: r.equilibrium.draft_m + x * pitch for x in (-end, -14.0, 14.0, end)}
+    assert depth[-end] < 0.0 < depth[-14.0]
     tr = r.traces
-    assert tr.keel_immersion_aft.values[0] == pytest.approx(depth[-17.5], abs=1e-12)
-    assert tr.keel_immersion_fwd.values[0] == pytest.approx(depth[17.5], abs=1e-12)
-    assert tr.keel_immersion_least.values[0] == pytest.approx(depth[-17.5], abs=1e-12)
-    assert tr.hull_immersion.values[0] == pytest.approx(depth[17.5], abs=1e-12)
+    for name, x in (("aft", -end), ("stern_seal", -14.0), ("bow_seal", 14.0), ("fwd", end)):
+        assert tr[f"keel_immersion_{name}"].values[0] == pytest.approx(depth[x], abs=1e-12), name
+    assert tr.keel_immersion_least.values[0] == pytest.approx(depth[-end], abs=1e-12)
+    assert tr.hull_immersion.values[0] == pytest.approx(depth[end], abs=1e-12)
     assert read_log(tmp_path / "keel_end.mcap").keel_immersion_least.values[0] == tr.keel_immersion_least.values[0]
     # counted instead: the run goes on, and the summary gives the share of the time
     counted = simulate(with_value(ses35, "hull.keel_emergence", "report", "test"), waves.calm(), options)

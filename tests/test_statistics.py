@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from conftest import ses_sim_cli
+from conftest import assert_within_welch_band, ses_sim_cli
 from ses_sim import waves
 from ses_sim.analysis import statistics as st
 from ses_sim.config import load_vessel, with_value
@@ -68,16 +68,7 @@ def test_irregular_response_matches_the_linear_prediction_within_the_welch_band(
     result = simulate(vessel, sea, options)
     stats = st.statistics_of(result.traces, vessel, sea, after_s=60.0,
                              channels=("wave_cg", "heave", "pitch", "p_cushion", "acc_cg"), segment_s=150.0)
-    for name in stats.channel.values:
-        c = stats.sel(channel=name)
-        lin = c.linear_spectrum.values
-        significant = np.isfinite(lin) & (lin > 0.05 * np.nanmax(lin))
-        assert significant.sum() >= 15, (name, significant.sum())
-        inside = (lin >= c.spectrum_lower.values) & (lin <= c.spectrum_upper.values)
-        assert inside[significant].mean() >= 0.9, (name, inside[significant].mean())
-        m0_td = np.trapezoid(np.where(np.isfinite(lin), c.spectrum.values, 0.0), stats.omega_e.values)
-        m0_lin = np.trapezoid(np.nan_to_num(lin), stats.omega_e.values)
-        assert m0_td == pytest.approx(m0_lin, rel=0.06), name
+    assert_within_welch_band(stats, min_significant=15, m0_rel=0.06)
     # the wave at the CG has the sea's own Hs (4σ)
     assert float(stats.sel(channel="wave_cg").significant) == pytest.approx(0.1, rel=0.05)
     # ride quality is given for the accelerations only

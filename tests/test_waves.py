@@ -411,8 +411,11 @@ def test_run_record_does_not_depend_on_the_chunk_length(radiation):
 
     vessel = with_value(load_vessel("ses35"), "hydro.radiation", radiation, "test")
     sea = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=2, options=RunOptions(duration_s=30.0))
-    one = simulate(vessel, sea, RunOptions(duration_s=30.0, chunk_s=100.0, progress=False)).traces
-    many = simulate(vessel, sea, RunOptions(duration_s=30.0, chunk_s=1.0, progress=False)).traces
+    # a 19.1 s kernel (3820 steps) logged every 8th step (25 Hz at 5 ms): the window's slide is rounded
+    # down to a log step
+    vessel = with_value(vessel, "hydro.kernel_duration_s", 19.1, "test")
+    one = simulate(vessel, sea, RunOptions(duration_s=30.0, chunk_s=100.0, log_rate_hz=25.0, progress=False)).traces
+    many = simulate(vessel, sea, RunOptions(duration_s=30.0, chunk_s=1.0, log_rate_hz=25.0, progress=False)).traces
     for name in one.data_vars:
         assert np.array_equal(one[name].values, many[name].values), name
 

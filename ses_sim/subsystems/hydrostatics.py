@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..hull_geometry import hull_extent, section_table
+from ..hull_geometry import section_table
 from ..hydro.geometry import restoring, waterline_breadth
 from ..subsystem import Channel, Contribution, Limit, Stage, Subsystem, WaveTerm, kernel
 
@@ -86,18 +86,24 @@ def hull_restoring_nonlinear(P, table: int, w, columns, rho_g: float, buoyancy0:
 def keel_immersion(keel_fwd_end: float, keel_bow_seal: float, keel_stern_seal: float, keel_aft_end: float,
                    x_fwd_end: float, x_bow_seal: float, x_stern_seal: float, x_aft_end: float, z3: float, z5: float,
                    zeta_fwd_end: float, zeta_bow_seal: float, zeta_stern_seal: float,
-                   zeta_aft_end: float) -> tuple[float, float, float, float]:
-    """Depth [m] of the side hulls' keel below the water (negative: out of it) at the hull ends and the seal stations.
+                   zeta_aft_end: float) -> tuple[float, float, float, float, float, float]:
+    """Depth [m] of the side hulls' keel below the water (negative: out of it) at the hull's fore and aft
+    stations and the seal stations.
 
     At x the keel lies ``T(x) − z3 + x z5`` below the design waterline (``T(x)`` its
-    depth at rest there) and the water stands ``ζ(x)`` above it. Returns (at the bow
-    end, at the stern end, the least of the four stations, the deepest).
+    depth at rest there) and the water stands ``ζ(x)`` above it. Returns (fore, bow
+    seal, stern seal, aft, the least of the four, the deepest).
     """
     fwd = keel_fwd_end - z3 + x_fwd_end * z5 + zeta_fwd_end
     bow = keel_bow_seal - z3 + x_bow_seal * z5 + zeta_bow_seal
     stern = keel_stern_seal - z3 + x_stern_seal * z5 + zeta_stern_seal
     aft = keel_aft_end - z3 + x_aft_end * z5 + zeta_aft_end
-    return fwd, aft, min(fwd, bow, stern, aft), max(fwd, bow, stern, aft)
+    return fwd, bow, stern, aft, min(fwd, bow, stern, aft), max(fwd, bow, stern, aft)
+
+
+#: the keel's fore and aft check stations are the outermost of the section table whose keel lies at least this
+#: share of the hull's draft deep at rest (a raked stem's last sliver of hull would stop a run on any rise)
+END_STATION_DEPTH_SHARE = 0.5
 
 
 def hull_buoyancy(vessel, z3: float, z5: float) -> tuple[float, float]:
@@ -122,17 +128,23 @@ class Hydrostatics(Subsystem):
 
     @property
     def keel_stations(self) -> np.ndarray:
-        """x [m] where the keel is checked: the bow end, the bow seal, the stern seal, the stern end."""
-        extent, c = hull_extent(self.vessel), self.vessel.cushion
-        return np.array([extent.x_fwd_m, c.x_fwd_m, c.x_aft_m, extent.x_aft_m])
+        """x [m] where the keel is checked: fore, the bow seal, the stern seal, aft (:attr:`keel_depths`)."""
+        return self._keel_checks()[0]
 
     @property
     def keel_depths(self) -> np.ndarray:
-        """Keel depth at rest below the design waterline [m] at :attr:`keel_stations` (the section table's
-        station nearest each; the ends are the end slices)."""
-        table = section_table(self.vessel)
-        nearest = np.abs(table.x_m[None, :] - self.keel_stations[:, None]).argmin(axis=1)
-        return -table.keel_z_m[nearest]
+        """Keel depth at rest below the design waterline [m] at :attr:`keel_stations`: fore and aft the
+        outermost stations of the section table at least :data:`END_STATION_DEPTH_SHARE` of the draft deep,
+        at the seals the table's nearest station."""
+        return self._keel_checks()[1]
+
+    def _keel_checks(self) -> tuple[np.ndarray, np.ndarray]:
+        table, c = section_table(self.vessel), self.vessel.cushion
+        depth = -table.keel_z_m
+        deep = np.flatnonzero(depth >= END_STATION_DEPTH_SHARE * depth.max())
+        at_seals = np.abs(table.x_m[None, :] - np.array([c.x_fwd_m, c.x_aft_m])[:, None]).argmin(axis=1)
+        x = np.array([table.x_m[deep[-1]], c.x_fwd_m, c.x_aft_m, table.x_m[deep[0]]])
+        return x, np.array([depth[deep[-1]], depth[at_seals[0]], depth[at_seals[1]], depth[deep[0]]])
 
     def parameters(self):
         v = self.vessel
@@ -163,7 +175,8 @@ class Hydrostatics(Subsystem):
                 Stage(keel_immersion, (*(f"p.keel_depth[{i}]" for i in range(4)),
                                        *(f"p.keel_station_x[{i}]" for i in range(4)), "z3", "z5",
                                        "wave_hull_fwd_end", "wave_bow_seal", "wave_stern_seal", "wave_hull_aft_end"),
-                      ("keel_immersion_fwd", "keel_immersion_aft", "keel_immersion_least", "hull_immersion")))
+                      ("keel_immersion_fwd", "keel_immersion_bow_seal", "keel_immersion_stern_seal",
+                       "keel_immersion_aft", "keel_immersion_least", "hull_immersion")))
 
     def wave_terms(self):
         x_fwd_end, x_bow_seal, x_stern_seal, x_aft_end = (float(x) for x in self.keel_stations)
@@ -183,8 +196,8 @@ class Hydrostatics(Subsystem):
         return (Limit("hull_immersion", "the side hulls left the water (their keels clear of it at the hull ends "
                       "and the seal stations), where the linear hull model no longer holds: a smaller sea, a deeper "
                       "hull, or hull.restoring = \"nonlinear\"", min_param="hydrostatics.keel_limit"),
-                Limit("keel_immersion_least", "a keel left the water (at a hull end or a seal station), where the "
-                      "linear hull model no longer holds: hull.restoring = \"nonlinear\" carries it, "
+                Limit("keel_immersion_least", "a keel left the water (keel_immersion_* in the log say where), "
+                      "where the linear hull model no longer holds: hull.restoring = \"nonlinear\" carries it, "
                       "hull.keel_emergence = \"report\" (--keel-emergence report) goes on and counts it, or a "
                       "smaller sea or a deeper hull", min_param="hydrostatics.keel_end_limit"))
 
@@ -199,11 +212,12 @@ class Hydrostatics(Subsystem):
             out.append(Channel("f_hydrostatic_nonlinear", "N", "the hull force's departure from its linearisation "
                                "about the equilibrium", "forces"))
         return tuple(out) + (
-            Channel("keel_immersion_fwd", "m", "keel depth below the water at the bow end of the hulls", "hull"),
-            Channel("keel_immersion_aft", "m", "keel depth below the water at the stern end of the hulls", "hull"),
-            Channel("keel_immersion_least", "m", "the least keel depth of the hull ends and the seal stations",
-                    "hull"),
-            Channel("hull_immersion", "m", "the deepest keel depth of the hull ends and the seal stations", "hull"))
+            Channel("keel_immersion_fwd", "m", "keel depth below the water at the hulls' fore station", "hull"),
+            Channel("keel_immersion_bow_seal", "m", "keel depth below the water at the bow seal", "hull"),
+            Channel("keel_immersion_stern_seal", "m", "keel depth below the water at the stern seal", "hull"),
+            Channel("keel_immersion_aft", "m", "keel depth below the water at the hulls' aft station", "hull"),
+            Channel("keel_immersion_least", "m", "the least keel depth of the four stations", "hull"),
+            Channel("hull_immersion", "m", "the deepest keel depth of the four stations", "hull"))
 
     def equilibrium_parameters(self, trial):
         z3, z5 = trial.unknowns["heave_eq"], trial.unknowns["trim_eq"]
