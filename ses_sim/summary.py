@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
+from numba import njit
 
 from .equilibrium import Equilibrium
 
@@ -44,8 +45,8 @@ class RunningStatistics:
         if time_s.size == 0:
             return
         self.t_end = float(time_s[-1])
-        self._all.add(rows)
-        self._after.add(rows[time_s >= self.after_s])
+        self._all.add(rows, 0)
+        self._after.add(rows, int(np.searchsorted(time_s, self.after_s)))  # the times ascend
 
     @property
     def span_after_s(self) -> float:
@@ -72,24 +73,42 @@ class _Moments:
         self.min = np.full(n, np.inf)
         self.nonpositive = np.zeros(n)
 
-    def add(self, rows: np.ndarray) -> None:
-        if rows.shape[0] == 0:
+    def add(self, rows: np.ndarray, first: int) -> None:
+        """Add ``rows[first:]``."""
+        if rows.shape[0] <= first:
             return
         if self.n == 0:
-            self.shift = rows[0].copy()
-        d = rows - self.shift
-        self.n += rows.shape[0]
-        self.s1 += d.sum(axis=0)
-        self.s2 += (d * d).sum(axis=0)
-        self.max_abs = np.maximum(self.max_abs, np.abs(rows).max(axis=0))
-        self.min = np.minimum(self.min, rows.min(axis=0))
-        self.nonpositive += (rows <= 0.0).sum(axis=0)
+            self.shift = rows[first].copy()
+        self.n += rows.shape[0] - first
+        _accumulate(np.ascontiguousarray(rows), first, self.shift, self.s1, self.s2, self.max_abs, self.min,
+                    self.nonpositive)
 
     def result(self) -> tuple[np.ndarray, ...]:
         n = max(self.n, 1)
         mean_d = self.s1 / n
         var = np.maximum(self.s2 / n - mean_d * mean_d, 0.0)
         return self.shift + mean_d, np.sqrt(var), self.max_abs, self.min, self.nonpositive / n
+
+
+@njit(cache=True)
+def _accumulate(rows, first, shift, s1, s2, max_abs, minimum, nonpositive):
+    """The moments of ``rows[first:]`` added in place, in one pass (numpy's reductions took six, a
+    sixth of a 3-hour run's logging time). The block's sums are formed apart and then added, so
+    that the totals of a long run keep their digits."""
+    b1 = np.zeros(rows.shape[1])
+    b2 = np.zeros(rows.shape[1])
+    for r in range(first, rows.shape[0]):
+        for c in range(rows.shape[1]):
+            x = rows[r, c]
+            d = x - shift[c]
+            b1[c] += d
+            b2[c] += d * d
+            max_abs[c] = max(max_abs[c], abs(x))
+            minimum[c] = min(minimum[c], x)
+            if x <= 0.0:
+                nonpositive[c] += 1.0
+    s1 += b1
+    s2 += b2
 
 
 def equilibrium_table(eq: Equilibrium) -> str:
