@@ -67,9 +67,12 @@ MIN_PANELS = 3
 GRADING = 0.25
 GRADED_PANELS = 8
 STAR_GRADED_PANELS = 5
-#: |cos θ| below which the large root's part is integrated in ψ = 1/cos²θ, and where it stops.
+#: |cos θ| below which the large root's part is integrated in ψ = 1/cos²θ; it is left out
+#: below c_min = max(FAST_COS_MIN, (FAST_TAIL/F⁴)^⅓), where its size ~F⁴c² bounds what is
+#: left out by ~F⁴c_min³ (c_min = 0.01 for ses35 at 50 kn; at low speed it is never needed).
 FAST_COS = 0.3
 FAST_COS_MIN = 0.01
+FAST_TAIL = 6e-6
 
 
 def _lambdas(c: np.ndarray, s: np.ndarray, aspect: float) -> np.ndarray:
@@ -152,19 +155,21 @@ def _theta_rule(omega_nd: float, froude: float, aspect: float, resolution: float
     θ = θ* ± Δu²). Panels are uniform for the oscillation and graded geometrically
     towards the special end. The large root's part is taken on these nodes where
     |cos θ| ≥ c₁ and, for c_min ≤ |cos θ| < c₁, on panels uniform in ψ = 1/cos²θ, one
-    period of its phase ≈ (1 + a)ψ/F² each; below c_min (its size ~F⁴c² there) it is left out.
+    period of its phase ≈ (1 + a)ψ/F² each; below c_min (:data:`FAST_TAIL`) it is left out.
     """
     tau = omega_nd * froude
     star = np.arccos(-0.25 / tau) if tau > 0.25 else None
     fast = froude > 0
     diagonal = np.arctan2(1.0, aspect)             # |c| = a|s|: λ₄ = 0, a log singularity
-    c_fwd = min(FAST_COS, 0.5 * np.cos(diagonal))
+    c_min = min(1.0, max(FAST_COS_MIN, (FAST_TAIL / froude**4) ** (1 / 3))) if fast else 1.0
+    c_fwd = max(c_min, min(FAST_COS, 0.5 * np.cos(diagonal)))
+    # aft, only where the roots are real (|c| < c* = 1/(4ΩF)): beyond, r₁ is not the short wave
     c_aft = min(c_fwd, 0.5 * 0.25 / tau) if star is not None else c_fwd
     per_radian = resolution * NODES_PER_PHASE * (1.0 + aspect) * max(omega_nd**2, 1.0) * 4.0
     if fast:
         per_radian = max(per_radian, resolution * (1.0 + aspect) / (2 * np.pi * froude**2 * c_fwd**3))
     cuts = [0.0, diagonal, 0.5 * np.pi, np.pi - diagonal, np.pi] + ([star] if star is not None else [])
-    cuts += [np.arccos(c_fwd), np.arccos(-c_aft)] if fast else []
+    cuts += [np.arccos(c_fwd), np.arccos(-c_aft)] if fast and c_fwd < 1.0 else []
     cuts = np.sort(cuts)
     nodes, weights = [], []
     for lo, hi in zip(cuts[:-1], cuts[1:]):
@@ -190,7 +195,7 @@ def _theta_rule(omega_nd: float, froude: float, aspect: float, resolution: float
     extra = [theta]
     wts_rest, wts_fast = [w_rest], [w_fast]
     for sign, c1 in ((1.0, c_fwd), (-1.0, c_aft)):
-        lo, hi = 1.0 / c1**2, 1.0 / FAST_COS_MIN**2
+        lo, hi = 1.0 / c1**2, 1.0 / c_min**2
         if hi <= lo:
             continue
         psi, wpsi = _panels(lo, hi, int(np.ceil(resolution * (hi - lo) / period)), 0)

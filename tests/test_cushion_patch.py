@@ -59,13 +59,18 @@ def _brute(om, fr, a, eps, kmax=200.0):
     return 1.0 + 2 * total / (4 * np.pi**2 * a)
 
 
-@pytest.mark.parametrize("om, fr, a", [(1.5, 0.0, 1.0), (1.5, 0.6, 1.0), (3.0, 0.6, 0.5), (0.0, 0.6, 1.0)])
-def test_against_a_brute_force_double_integral(om, fr, a):
-    """Richardson ε → 0 of the brute force (ε = 0.02, 0.01) agrees within its own error, ~5e-4."""
-    brute = 2 * _brute(om, fr, a, 0.01) - _brute(om, fr, a, 0.02)
+@pytest.mark.parametrize("om, fr, a, kmax, tol", [(1.5, 0.0, 1.0, 200.0, 1e-3), (1.5, 0.6, 1.0, 200.0, 1e-3),
+                                                  (3.0, 0.6, 0.5, 200.0, 1e-3), (0.0, 0.6, 1.0, 200.0, 1e-3),
+                                                  (13.52, 1.552, 0.2857, 2000.0, 2e-3)])
+def test_against_a_brute_force_double_integral(om, fr, a, kmax, tol):
+    """Richardson ε → 0 of the brute force (ε = 0.02, 0.01) agrees within its own error (1e-4 to 1e-3).
+
+    The last case is ses35 at 50 kn and 8 rad/s, where the waves reach k L ~ 4Ω² ~ 700.
+    """
+    brute = 2 * _brute(om, fr, a, 0.01, kmax) - _brute(om, fr, a, 0.02, kmax)
     h = complex(nondimensional_patch_response(om, fr, a))
     print(f"\nΩ {om}, F {fr}, a {a}: closed form + θ quadrature {h:.6f}, brute force {brute:.6f}")
-    assert abs(h - brute) < 1e-3 * abs(h)
+    assert abs(h - brute) < tol * abs(h)
 
 
 def test_static_limit_is_the_hydrostatic_depression():

@@ -149,8 +149,9 @@ def test_the_free_patch_damps_the_cushion_mode(models):
         assert 1.1 < ratio["strip2d"][ch] < 1.3
 
 
-def test_low_speed_is_refused_in_one_line(tmp_path):
+@pytest.mark.parametrize("model", ["strip2d", "patch3d"])
+def test_low_speed_is_refused_in_one_line(tmp_path, model):
     r = ses_sim_cli("run", "ses35", "--speed-kn", "2", "--sea", "calm", "--duration", "1", "--water-response",
-                    "strip2d", "--out", "x.mcap", cwd=tmp_path)
+                    model, "--out", "x.mcap", cwd=tmp_path)
     assert r.returncode == 2 and "cushion.water_response" in r.stderr and "Traceback" not in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
