@@ -106,7 +106,11 @@ def main() -> None:
     serial, parallel = sets[1], sets[2]
     t_serial, t_parallel = float(np.median(walls[1])), float(np.median(walls[2]))
     same = bool(np.array_equal(serial.heave.values, parallel.heave.values, equal_nan=True))
-    status = {s: int((parallel.status == s).sum()) for s in np.unique(parallel.status.values)}
+    status = {str(s): int((parallel.status == s).sum()) for s in np.unique(parallel.status.values)}
+    causes = {}  # what stopped the cases that did not complete
+    for m in parallel.message.values[parallel.status.values != "completed"]:
+        cause = "a keel out of the water" if "keel left" in m else "the wet deck in the water" if "wet deck" in m else m
+        causes[cause] = causes.get(cause, 0) + 1
     t0 = time.perf_counter()
     linear_rao(vessel, omega, above_data="tail")
     t_linear = time.perf_counter() - t0
@@ -119,7 +123,7 @@ def main() -> None:
            "parallel_2_s": t_parallel, "ratio": t_serial / t_parallel, "rounds": ROUNDS,
            "serial_rounds_s": walls[1], "parallel_2_rounds_s": walls[2],
            "round_ratios": [a / b for a, b in zip(walls[1], walls[2])], "same_results": same, "status": status,
-           "linear_s": t_linear, "agreement": agreement, "step_us_by_tolerance": step_us, "options": repr(RaoOptions())}
+           "stop_causes": causes, "linear_s": t_linear, "agreement": agreement, "step_us_by_tolerance": step_us, "options": repr(RaoOptions())}
     lines = [
         "# RAO sets: parallel against serial, the linear model, time domain against linear",
         "",
@@ -138,8 +142,8 @@ def main() -> None:
         f"{', '.join(f'×{r:.2f}' for r in res['round_ratios'])} |",
         f"| linear model, same {omega.size} frequencies | {t_linear:.3f} |",
         "",
-        f"Identical results serial and parallel: {same}. Case status: {status} (the stops are the wet deck "
-        "entering the water in the steeper waves near the heave–pitch resonance).",
+        f"Identical results serial and parallel: {same}. Case status: {status}; the stops, in the steeper waves near "
+        f"the heave–pitch resonance: {causes or 'none'}.",
         "",
         "## Time domain (kA 0.0005) against the linear model",
         "",
