@@ -165,7 +165,7 @@ def case_result(case: RaoCase) -> dict:
     return out
 
 
-def default_frequencies(vessel: Vessel, n: int = 30, omega_e_min: float = 0.3) -> np.ndarray:
+def default_frequencies(vessel: Vessel | AcssVessel, n: int = 30, omega_e_min: float = 0.3) -> np.ndarray:
     """``n`` wave frequencies [rad/s] whose encounter frequencies span ``omega_e_min`` to the top (a barge:
     its data's frequencies, from where :data:`BARGE_STEEPNESS`'s waves stay shallow against its walls).
 
@@ -203,7 +203,7 @@ def wave_frequency_of(omega_e: np.ndarray, speed_m_s: float, g: float) -> np.nda
     return (-1.0 + np.sqrt(1.0 + 4.0 * a * omega_e)) / (2.0 * a)
 
 
-def rao_set(vessel: Vessel, omega: np.ndarray, steepness: np.ndarray, options: RaoOptions = RaoOptions(),
+def rao_set(vessel: Vessel | AcssVessel, omega: np.ndarray, steepness: np.ndarray, options: RaoOptions = RaoOptions(),
             workers: int | None = None, progress: bool = True) -> xr.Dataset:
     """Time-domain RAOs over wave frequencies ``omega`` [rad/s] and steepnesses kA.
 
