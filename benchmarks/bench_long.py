@@ -61,7 +61,7 @@ from ses_sim.config import with_value
 from ses_sim.run import RunOptions, irregular_head_sea, simulate
 t_import = time.perf_counter() - t0
 duration, out_dir = float(sys.argv[1]), sys.argv[2]
-# the linear hull model's keel leaves the water at t = 1609 s in this sea, which stops a
+# the linear hull model's keel leaves the water at t = 1610 s in this sea, which stops a
 # run by default; the benchmark measures the cost of the whole record
 vessel = with_value(load_vessel("ses35"), "hull.keel_emergence", "report", "bench")
 options = RunOptions(duration_s=duration, progress=False, keep_traces=False)

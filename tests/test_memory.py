@@ -5,7 +5,7 @@ the CLI keeps no traces, so the peak resident memory of ``ses-sim run --duration
 10800`` (1 080 000 logged samples of every channel) must stay under the project's
 400 MB. With the whole wave table (207 MB) and the traces in memory it was 1 GB.
 (``--keel-emergence report``: in this sea the linear hull model's keel leaves the water
-at t = 1609 s, which would stop the run there.)
+at t = 1610 s, which would stop the run there.)
 """
 
 from __future__ import annotations
