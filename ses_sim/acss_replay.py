@@ -48,7 +48,6 @@ import json
 import logging
 import math
 import os
-import time as _time
 import warnings
 from dataclasses import dataclass
 from importlib import resources
@@ -67,7 +66,7 @@ from .errors import ConfigError, HydroDataError
 from .hydro.acss_barge import AcssBarge, barge_of
 from .mcap_log import read_log, read_metadata
 from .replay_scene import lofted
-from .replay_send import (MAX_SCENE_FRAMES, OTHER, TIMELINE, WATER_RGBA, named_recording, plot_path,
+from .replay_send import (MAX_SCENE_FRAMES, OTHER, TIMELINE, WATER_RGBA, check_mode, deliver, plot_path,
                           scene_beside_panels, scene_stride)
 from .replay_water import rebuilt_sea_error
 
@@ -672,14 +671,7 @@ def acss_replay_to_rrd(mcap_path: str | os.PathLike, rrd_path: str | os.PathLike
     HydroDataError
         The coupled data of the log's vessel is not found.
     """
-    mcap_path, rrd_path = Path(mcap_path), Path(rrd_path)
-    ds, meta, data = _read(mcap_path)
-    rec = named_recording(mcap_path.stem)
-    rec.save(rrd_path, default_blueprint=acss_blueprint(_acss_panels(_channels(ds))))
-    build_acss_recording(ds, meta, data, rec, max_scene_frames)
-    rec.flush()
-    rec.disconnect()
-    return rrd_path
+    return _deliver(Path(mcap_path), "save", Path(rrd_path), max_scene_frames)
 
 
 def acss_replay(mcap_path: str | os.PathLike, mode: Literal["spawn", "save", "serve"] = "spawn",
@@ -704,26 +696,14 @@ def acss_replay(mcap_path: str | os.PathLike, mode: Literal["spawn", "save", "se
         The ``.rrd`` written in ``"save"`` mode, else None.
     """
     mcap_path = Path(mcap_path)
-    if mode == "save":
-        return acss_replay_to_rrd(mcap_path, mcap_path.with_suffix(".rrd") if save_path is None else save_path)
-    if mode not in ("spawn", "serve"):
-        raise ValueError(f"mode must be 'spawn', 'save' or 'serve', got {mode!r}")
+    return _deliver(mcap_path, mode, mcap_path.with_suffix(".rrd") if save_path is None else Path(save_path))
+
+
+def _deliver(mcap_path: Path, mode, rrd_path: Path, max_scene_frames: int = MAX_SCENE_FRAMES) -> Path | None:
+    check_mode(mode)
     ds, meta, data = _read(mcap_path)
-    rec = named_recording(mcap_path.stem)
-    blueprint = acss_blueprint(_acss_panels(_channels(ds)))
-    if mode == "spawn":
-        rec.spawn(default_blueprint=blueprint)
-        build_acss_recording(ds, meta, data, rec)
-        rec.flush()
-        return None
-    url = rec.serve_grpc(default_blueprint=blueprint)
-    build_acss_recording(ds, meta, data, rec)
-    rr.serve_web_viewer(open_browser=False, connect_to=url)
-    LOG.warning("serving %s: `rerun --connect %s`, or the web viewer at http://localhost:9090/?url=%s; "
-                "Ctrl-C to stop", mcap_path.name, url, url)
-    try:
-        while True:
-            _time.sleep(3600)
-    except KeyboardInterrupt:
-        return None
+    # served addresses as a warning, so that the CLI shows them
+    return deliver(mcap_path, acss_blueprint(_acss_panels(_channels(ds))),
+                   lambda rec: build_acss_recording(ds, meta, data, rec, max_scene_frames), mode, rrd_path,
+                   announce=lambda text: LOG.warning("%s", text))
 

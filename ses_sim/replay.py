@@ -66,7 +66,6 @@ from __future__ import annotations
 import json
 import os
 import sys
-import time as _time
 import warnings
 from pathlib import Path
 from typing import Literal, Mapping
@@ -82,8 +81,8 @@ from .equilibrium import Equilibrium
 from .log_channels import PANEL_TITLES, SCALARS
 from .mcap_log import read_log
 from .replay_scene import SceneGeometry
-from .replay_send import (APPLICATION_ID, MAX_SCENE_FRAMES, OTHER, TIMELINE, named_recording, scene_beside_panels,
-                          scene_stride, send_block, send_static)
+from .replay_send import (APPLICATION_ID, MAX_SCENE_FRAMES, OTHER, TIMELINE, check_mode, deliver, named_recording,
+                          scene_beside_panels, scene_stride, send_block, send_static)
 from .replay_water import WaterSurface
 
 __all__ = [
@@ -239,28 +238,10 @@ def replay(mcap_path: str | os.PathLike, mode: Literal["spawn", "save", "serve"]
         The ``.rrd`` written in ``"save"`` mode, else None.
     """
     mcap_path = Path(mcap_path)
-    if mode == "save":
-        return replay_to_rrd(mcap_path, mcap_path.with_suffix(".rrd") if save_path is None else save_path)
-    if mode not in ("spawn", "serve"):
-        raise ValueError(f"mode must be 'spawn', 'save' or 'serve', got {mode!r}")
+    check_mode(mode)
     ds = read_log(mcap_path, groups=[SCALARS])
-    rec = named_recording(mcap_path.stem)
-    blueprint = default_blueprint(_subsystems_of(ds))
-    if mode == "spawn":
-        rec.spawn(default_blueprint=blueprint)
-        build_recording(ds, None, rec)
-        rec.flush()
-        return None
-    url = rec.serve_grpc(default_blueprint=blueprint)
-    build_recording(ds, None, rec)
-    rr.serve_web_viewer(open_browser=False, connect_to=url)
-    print(f"serving {mcap_path.name}: `rerun --connect {url}`, or the web viewer at "
-          f"http://localhost:9090/?url={url}; Ctrl-C to stop")
-    try:
-        while True:
-            _time.sleep(3600)
-    except KeyboardInterrupt:
-        return None
+    return deliver(mcap_path, default_blueprint(_subsystems_of(ds)), lambda rec: build_recording(ds, None, rec), mode,
+                   mcap_path.with_suffix(".rrd") if save_path is None else Path(save_path))
 
 
 def _subsystems_of(ds: xr.Dataset) -> list[str]:
@@ -283,14 +264,7 @@ def replay_to_rrd(mcap_path: str | os.PathLike, rrd_path: str | os.PathLike) -> 
     pathlib.Path
         ``rrd_path``, complete (flushed and closed) on return.
     """
-    mcap_path, rrd_path = Path(mcap_path), Path(rrd_path)
-    ds = read_log(mcap_path, groups=[SCALARS])
-    rec = named_recording(mcap_path.stem)
-    rec.save(rrd_path, default_blueprint=default_blueprint(_subsystems_of(ds)))
-    build_recording(ds, None, rec)
-    rec.flush()
-    rec.disconnect()
-    return rrd_path
+    return replay(mcap_path, "save", rrd_path)
 
 
 class LiveRerun:

@@ -7,7 +7,9 @@ entity, never one ``log`` per sample), times on the ``sim_time`` timeline [s].
 
 from __future__ import annotations
 
-from typing import Mapping
+import time as _time
+from pathlib import Path
+from typing import Callable, Literal, Mapping
 
 import numpy as np
 import rerun as rr
@@ -159,3 +161,47 @@ def named_recording(name: str) -> rr.RecordingStream:
     rec = rr.RecordingStream(APPLICATION_ID)
     rec.send_recording_name(name)
     return rec
+
+
+#: where a replay goes: a viewer it starts, an ``.rrd`` file, or a gRPC and web viewer it serves
+MODES = ("spawn", "save", "serve")
+
+
+def check_mode(mode: str) -> None:
+    if mode not in MODES:
+        raise ValueError(f"mode must be 'spawn', 'save' or 'serve', got {mode!r}")
+
+
+def deliver(mcap_path: Path, blueprint, build: Callable[[rr.RecordingStream], None],
+            mode: Literal["spawn", "save", "serve"], rrd_path: Path | None = None,
+            announce: Callable[[str], None] = print) -> Path | None:
+    """Make a log's recording with ``build`` and send it as ``mode`` says (the ship's and the barge's replay).
+
+    ``"save"`` writes ``rrd_path`` and returns it, flushed and closed; ``"spawn"`` sends
+    to a viewer it starts (or one already listening); ``"serve"`` serves gRPC and a web
+    viewer, ``announce``-s their addresses and blocks until interrupted (Ctrl-C), since
+    the data lives in this process.
+    """
+    check_mode(mode)
+    rec = named_recording(mcap_path.stem)
+    if mode == "save":
+        rec.save(rrd_path, default_blueprint=blueprint)
+        build(rec)
+        rec.flush()
+        rec.disconnect()
+        return Path(rrd_path)
+    if mode == "spawn":
+        rec.spawn(default_blueprint=blueprint)
+        build(rec)
+        rec.flush()
+        return None
+    url = rec.serve_grpc(default_blueprint=blueprint)
+    build(rec)
+    rr.serve_web_viewer(open_browser=False, connect_to=url)
+    announce(f"serving {mcap_path.name}: `rerun --connect {url}`, or the web viewer at "
+             f"http://localhost:9090/?url={url}; Ctrl-C to stop")
+    try:
+        while True:
+            _time.sleep(3600)
+    except KeyboardInterrupt:
+        return None
