@@ -15,7 +15,7 @@ says otherwise. The right-hand side is generated from the subsystem declarations
    state-space radiation, the direct convolution and no radiation memory;
 3. the cost of one step and its parts: ``integrate_steps`` with each radiation model
    over the same record (the differences are the memory's cost), a jitted loop of
-   bare ``model.code.evaluate`` calls (four per step), a jitted loop of the three
+   bare right-hand sides (``model.code.evaluate`` and three ``rates`` per step), a jitted loop of the three
    ``memory_history_sum`` calls per step of the convolution, the setup phases and the
    MCAP log;
 4. the speed-up against the same equations stepped without numba: a subprocess with
@@ -408,14 +408,15 @@ def measure_rtf(duration_s: float, radiation: str, repeats: int) -> dict:
 
 
 # --------------------------------------------------------------------------- 3. step cost
-def _evaluate_loop(evaluate: Callable, old: bool):
-    """A jitted loop of the four ``evaluate`` calls of each RK4 step, without the Runge–Kutta algebra.
+def _evaluate_loop(inp: Inputs):
+    """A jitted loop of the four right-hand-side calls of each RK4 step, without the Runge–Kutta algebra.
 
     Compiled in the calling process (not cached), for either tree's signature.
     """
     from numba import njit
 
-    if old:
+    evaluate = inp.evaluate
+    if inp.fans is not None:
         from ses_sim.rhs import N_SCRATCH
 
         @njit(error_model="numpy")
@@ -439,6 +440,9 @@ def _evaluate_loop(evaluate: Callable, old: bool):
         return lambda inp, y, n0, n1: loop_old(y, inp.waves, n0, n1, DT_S, inp.radiation_ss, inp.params,
                                                inp.fans, inp.n_out, inp.n_dof)
 
+    # as in the step: the first stage makes the output row, the three others only the rates
+    rates = inp.model.code.rates
+
     @njit(error_model="numpy")
     def loop(y, waves, n_first, n_last, dt, ss, P, n_out, n_dof):
         dy = np.empty(y.size)
@@ -448,11 +452,11 @@ def _evaluate_loop(evaluate: Callable, old: bool):
         for n in range(n_first, n_last):
             evaluate(y, waves[2 * n], mem, 0.0, ss, P, dy, o)
             checksum += dy[2]
-            evaluate(y, waves[2 * n + 1], mem, 0.25 * dt, ss, P, dy, o)
+            rates(y, waves[2 * n + 1], mem, 0.25 * dt, ss, P, dy)
             checksum += dy[2]
-            evaluate(y, waves[2 * n + 1], mem, 0.25 * dt, ss, P, dy, o)
+            rates(y, waves[2 * n + 1], mem, 0.25 * dt, ss, P, dy)
             checksum += dy[2]
-            evaluate(y, waves[2 * n + 2], mem, 0.5 * dt, ss, P, dy, o)
+            rates(y, waves[2 * n + 2], mem, 0.5 * dt, ss, P, dy)
             checksum += dy[2]
         return checksum
 
@@ -461,15 +465,15 @@ def _evaluate_loop(evaluate: Callable, old: bool):
 
 
 def evaluate_x4_fn(inp: Inputs, n_start: int, n_seg: int) -> Callable[[], float]:
-    """A call of four bare ``evaluate`` per step over ``n_seg`` steps at the warm state (compiled, warmed)."""
-    loop = _evaluate_loop(inp.evaluate, inp.fans is not None)
+    """A call of the four bare right-hand sides of each step over ``n_seg`` steps at the warm state (compiled, warmed)."""
+    loop = _evaluate_loop(inp)
     y, _, _ = warm_start(inp, n_start)
     loop(inp, y, n_start, n_start + 10)
     return lambda: loop(inp, y, n_start, n_start + n_seg)
 
 
 def evaluate_x4_us(inp: Inputs, n_start: int, n_seg: int, repeats: int) -> float:
-    """µs per step of four bare ``evaluate`` calls at the warm state (jitted loop compiled here)."""
+    """µs per step of the four bare right-hand sides at the warm state (jitted loop compiled here)."""
     return 1e6 * best_time(evaluate_x4_fn(inp, n_start, n_seg), repeats) / n_seg
 
 
@@ -1109,9 +1113,9 @@ def render(res: dict) -> str:
     for name, key in (("whole step, state-space radiation (`integrate_steps`)", "state-space_us"),
                       ("whole step, no radiation memory", "off_us"),
                       ("state-space memory (state-space − off)", "state_space_memory_us"),
-                      ("4 × `evaluate` alone, state-space (jitted loop, compiled here)", "evaluate_x4_us"),
-                      ("4 × `evaluate` alone, no memory (jitted loop, compiled here)", "evaluate_x4_off_us"),
-                      ("RK4 algebra, logging copy, checks (state-space − 4 × evaluate)", "rk4_bookkeeping_us"),
+                      ("`evaluate` + 3 × `rates` alone, state-space (jitted loop, compiled here)", "evaluate_x4_us"),
+                      ("`evaluate` + 3 × `rates` alone, no memory (jitted loop, compiled here)", "evaluate_x4_off_us"),
+                      ("RK4 algebra, logging copy, checks (state-space − the 4 right-hand sides)", "rk4_bookkeeping_us"),
                       ("whole step, direct convolution", "convolution_us"),
                       ("convolution memory (convolution − off)", "convolution_memory_us"),
                       ("3 × `memory_history_sum` alone (jitted loop, compiled here)", "history_sums_x3_us")):
@@ -1120,10 +1124,11 @@ def render(res: dict) -> str:
         "",
         f"The convolution's history sums cover {s['history_terms_per_step']} kernel terms a step: "
         f"{s['ns_per_history_term']:.2f} ns per term from the convolution − off difference. The state-space "
-        f"memory adds {s['n_radiation_states']} states and a dense {s['n_radiation_states'] + 2} × "
-        f"{s['n_radiation_states'] + 2} system-matrix product per evaluation, row by row, of which "
-        f"{s['radiation_ss_nonzeros']} entries are non-zero (A_r is block-diagonal with 1 × 1 and 2 × 2 blocks). "
-        "All parts were timed in the same interleaved rounds; the bare-`evaluate` loops run at one fixed "
+        f"memory adds {s['n_radiation_states']} states and the product of its {s['n_radiation_states'] + 2} × "
+        f"{s['n_radiation_states'] + 2} system matrix per evaluation, of which "
+        f"{s['radiation_ss_nonzeros']} entries are non-zero (A_r is block-diagonal with 1 × 1 and 2 × 2 blocks, "
+        "and is visited only within its bandwidth). "
+        "All parts were timed in the same interleaved rounds; the bare right-hand-side loops run at one fixed "
         "state and are compiled in this process, so their difference from the whole step is only indicative"
         f"{' (here it comes out negative)' if s['rk4_bookkeeping_us'] < 0 else ''}.",
         "",
@@ -1169,7 +1174,7 @@ def render(res: dict) -> str:
         f"| convolution (3 history sums) | {s['convolution_memory_us']:.2f} | "
         f"{b['numpy_convolution_us_per_step']:.0f} "
         f"| ×{b['numpy_convolution_us_per_step'] / s['convolution_memory_us']:.0f} |",
-        f"| 4 × `evaluate` + RK4 algebra | {s['off_us']:.2f} | {b['numpy_rest_us_per_step']:.0f} "
+        f"| `evaluate` + 3 × `rates` + RK4 algebra | {s['off_us']:.2f} | {b['numpy_rest_us_per_step']:.0f} "
         f"| ×{b['numpy_rest_us_per_step'] / s['off_us']:.0f} |",
         "",
         f"(The numba parts are those of section 3; the whole-step figures above are on the identical record.)",
@@ -1202,7 +1207,7 @@ def render(res: dict) -> str:
             "the rounds.",
             "",
             "| tree | states (state-space / convolution) | state-space [µs/step] | convolution [µs/step] | "
-            "4 × evaluate, state-space [µs/step] |",
+            "4 right-hand sides, state-space [µs/step] |",
             "|---|---|---|---|---|",
         ]
         for v, name in (("baseline", f"pre-refactor {pre['baseline_rev']}"),
@@ -1213,7 +1218,7 @@ def render(res: dict) -> str:
                          f"{pre['evaluate_x4_us'][v]:.2f} |")
         lines += [
             "",
-            "| current / baseline | state-space step | convolution step | 4 × evaluate | per-round ratios, "
+            "| current / baseline | state-space step | convolution step | 4 right-hand sides | per-round ratios, "
             "state-space | per-round, convolution |",
             "|---|---|---|---|---|---|",
         ]
@@ -1265,8 +1270,12 @@ def render(res: dict) -> str:
         "",
         f"Where the ses35 step goes (section 3): {s['off_us']:.2f} µs is the step without radiation memory (the "
         f"nonlinear subsystems, four evaluations, and the RK4 algebra) and {s['state_space_memory_us']:.2f} µs "
-        f"the state-space memory, a row-by-row dense product of the {s['radiation_ss_shape'][0]} × "
-        f"{s['radiation_ss_shape'][1]} system matrix with {s['radiation_ss_nonzeros']} non-zero entries. "
+        f"the state-space memory, the product of the {s['radiation_ss_shape'][0]} × "
+        f"{s['radiation_ss_shape'][1]} system matrix (A_r within its bandwidth; "
+        f"{s['radiation_ss_nonzeros']} non-zero entries in all). "
+        "The first of the four evaluations makes the output row that is logged and checked against the "
+        "limits; the three inner stages call `rates`, the same code without the row, from which the "
+        "compiler drops what only the row reads. "
         f"The no-memory step alone is ×{s['off_us'] / lt['lti_us']:.2f} of the faster {lt['n_states']}-state "
         "LTI step.",
         "",

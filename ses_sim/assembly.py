@@ -290,8 +290,7 @@ def generate_source(layout: Layout) -> str:
             body.append(f"{_ident(item)} = {expr}")
     for i, st in enumerate(layout.states):
         body.append(f"dy[{i}] = {_ident(st.derivative)}")
-    for i, ch in enumerate(layout.channels):
-        body.append(f"o[{i}] = {_ident(ch.name)}")
+    outputs = [f"o[{i}] = {_ident(ch.name)}" for i, ch in enumerate(layout.channels)]
 
     limits = []
     for k, lim in enumerate(layout.limits):
@@ -319,6 +318,13 @@ def generate_source(layout: Layout) -> str:
         "",
         '@njit(cache=True, error_model="numpy")',
         "def evaluate(y, w, memory_history, h_mem, radiation_ss, P, dy, o):",
+        *("    " + b for b in body + outputs),
+        "",
+        "",
+        # the inner Runge-Kutta stages need only the rates: without the output row the
+        # compiler drops what only the log and the limits read
+        '@njit(cache=True, error_model="numpy")',
+        "def rates(y, w, memory_history, h_mem, radiation_ss, P, dy):",
         *("    " + b for b in body),
         "",
         "",

@@ -119,7 +119,7 @@ def integrate_steps(
 
     This is the source of the loop, not a compiled function: :mod:`ses_sim.assembly`
     compiles it into the generated module of each layout, beside that layout's
-    ``evaluate``, ``store_velocity`` and ``check_limits`` (which it calls by name).
+    ``evaluate``, ``rates``, ``store_velocity`` and ``check_limits`` (which it calls by name).
 
     Parameters
     ----------
@@ -174,13 +174,13 @@ def integrate_steps(
         memory_history_sum(kernel_half, velocity, n, 2, dt, s1)
         for i in range(n_state):
             ys[i] = y[i] + 0.5 * dt * k1[i]
-        evaluate(ys, waves[row + 1], s_half, 0.25 * dt, radiation_ss, P, k2, o)
+        rates(ys, waves[row + 1], s_half, 0.25 * dt, radiation_ss, P, k2)
         for i in range(n_state):
             ys[i] = y[i] + 0.5 * dt * k2[i]
-        evaluate(ys, waves[row + 1], s_half, 0.25 * dt, radiation_ss, P, k3, o)
+        rates(ys, waves[row + 1], s_half, 0.25 * dt, radiation_ss, P, k3)
         for i in range(n_state):
             ys[i] = y[i] + dt * k3[i]
-        evaluate(ys, waves[row + 2], s1, 0.5 * dt, radiation_ss, P, k4, o)
+        rates(ys, waves[row + 2], s1, 0.5 * dt, radiation_ss, P, k4)
         for i in range(n_state):
             y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         store_velocity(y, velocity, n + 1)

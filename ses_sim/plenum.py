@@ -56,7 +56,8 @@ def orifice_flow(c_d: float, area_m2: float, dp_pa: float, rho_upstream: float) 
     if area_m2 == 0.0:  # a closed gap or a shut valve: nothing to evaluate
         return 0.0
     d = ORIFICE_DP_REGULARISATION_PA
-    return c_d * area_m2 * np.sqrt(2.0 / rho_upstream) * dp_pa / (dp_pa * dp_pa + d * d) ** 0.25
+    # the fourth root as two square roots: within about an ulp of ** 0.25, and much cheaper than pow
+    return c_d * area_m2 * np.sqrt(2.0 / rho_upstream) * dp_pa / np.sqrt(np.sqrt(dp_pa * dp_pa + d * d))
 
 
 @njit(cache=True, error_model="numpy")

@@ -40,7 +40,10 @@ def test_built_in_barges_are_the_seed_model_and_their_data_the_projects_own_buil
     rebuilt = read_hydro(build_acss_data(vessel, tmp_path / "rebuilt.nc", progress=False))
     for var in ("added_mass", "radiation_damping", "added_mass_inf", "excitation", "hydrostatic_stiffness",
                 "air_volume_change", "mode_shape"):
-        np.testing.assert_allclose(rebuilt[var].values, shipped[var].values, rtol=1e-8, atol=1e-12, err_msg=var)
+        # entries that are zero by symmetry come out as BEM round-off (~1e-12), which
+        # differs between CPUs: the absolute floor is relative to the variable's size
+        floor = 1e-10 * float(np.max(np.abs(shipped[var].values)))
+        np.testing.assert_allclose(rebuilt[var].values, shipped[var].values, rtol=1e-8, atol=floor, err_msg=var)
 
 
 def test_the_ships_list_and_the_whole_list(tmp_path):

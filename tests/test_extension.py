@@ -132,3 +132,32 @@ def test_registered_contribution_reaches_the_hull(registered):
     accel = layout.state("heave_velocity")
     assert dy1[accel] - dy0[accel] == pytest.approx(-STIFFNESS_N_M * x / vessel.mass.mass_kg, rel=1e-9)
     assert eq.model.output(o, "f_filter_heave") == -STIFFNESS_N_M * x
+
+
+def test_inner_stage_rates_are_the_full_evaluation_s_bit_for_bit(registered):
+    """The RK4 stages 2-4 call the generated ``rates`` (``evaluate`` without the output
+    row). It must give ``evaluate``'s derivatives bit for bit, also of the states a kernel
+    writes itself (the state-space radiation's) and of a registered subsystem's state,
+    at perturbed states with waves, memory and a stage weight."""
+    from ses_sim.equilibrium import equilibrium_of
+    from ses_sim.hull import attach_hydrodynamics, load_hull_hydrodynamics
+
+    registered(STIFFNESS_N_M)
+    vessel = load_vessel("ses35")
+    eq = equilibrium_of(vessel)
+    model, _, radiation_ss, _ = attach_hydrodynamics(eq.model, load_hull_hydrodynamics(vessel, eq),
+                                                     waves.calm(), 0.005)
+    layout, code = model.layout, model.code
+    n_state = radiation_ss.shape[0] - layout.n_dof + layout.n_fixed_states
+    assert n_state > layout.n_fixed_states + 4 and "heave_filtered" in layout.state_names(n_state)
+    rng = np.random.default_rng(3)
+    y0 = np.concatenate([eq.state(), np.zeros(n_state - layout.n_fixed_states)])
+    for _ in range(20):
+        y = y0 + rng.normal(scale=1e-3, size=n_state) * np.maximum(np.abs(y0), 1.0)
+        w = rng.normal(scale=0.2, size=max(len(layout.wave_terms), 1))
+        memory = rng.normal(scale=1e4, size=layout.n_dof)
+        dy_full, dy_rates = np.full(n_state, np.nan), np.full(n_state, np.nan)
+        code.evaluate(y, w, memory, 0.00125, radiation_ss, model.params, dy_full, np.empty(layout.n_out))
+        code.rates(y, w, memory, 0.00125, radiation_ss, model.params, dy_rates)
+        assert np.all(np.isfinite(dy_full))
+        np.testing.assert_array_equal(dy_rates, dy_full)
