@@ -306,6 +306,22 @@ def test_writer_rejects_bad_input(tmp_path):
             w.write("hull", np.arange(1.0), np.ones((1, 2)))
 
 
+def test_the_latest_time_a_log_takes_fits_its_uint64_nanoseconds(tmp_path):
+    """Log times are uint64 nanoseconds, which end at 1.8e10 s: the writer takes times
+    up to 2**34 s (1.7e10 s) and refuses later ones, instead of wrapping them."""
+    path = tmp_path / "late.mcap"
+    late = np.array([0.0, 2.0**34 - 1.0])
+    with LogWriter(path, {"state": (["a"], ["m"])}) as w:
+        w.write("state", late, np.ones((2, 1)))
+        for too_late in (2.0**34, 1.9e10, 2.0**35 - 1.0):
+            with pytest.raises(ValueError, match="< 17179869184 s"):
+                w.write("state", np.array([too_late]), np.ones((1, 1)))
+    with open(path, "rb") as f:
+        times = [m.log_time for _, _, m in make_reader(f).iter_messages()]
+    # to float64's rounding of the time in seconds (a few µs at 1.7e10 s), not wrapped
+    assert times[0] == 0 and abs(times[1] - (2**34 - 1) * 10**9) <= 1e-15 * 2**34 * 10**9
+
+
 @pytest.mark.slow
 def test_one_hour_at_100hz_is_fast(tmp_path):
     """360,000 samples of 30 channels: write and read well under 5 s each."""
@@ -349,7 +365,7 @@ def _split_records(data, ends):
 def test_frame_transform_bytes_match_the_protobuf_serializer():
     """Every timestamp varint size (0 to 5 bytes for seconds and nanos)."""
     rng = np.random.default_rng(7)
-    seconds = np.array([0, 0, 1, 127, 128, 16383, 16384, 2**21, 2**28, 2**35 - 1] * 3)
+    seconds = np.array([0, 0, 1, 127, 128, 16383, 16384, 2**21, 2**28, 2**34 - 1] * 3)
     nanos = np.array([0, 1, 127, 128, 2**14, 2**21, 2**28, 999_999_999, 10_000_000, 0] * 3)
     t_ns = (seconds * 1_000_000_000 + nanos).astype(np.uint64)
     n = t_ns.size

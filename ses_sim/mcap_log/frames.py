@@ -28,8 +28,9 @@ POSE_FIELDS = ("tx", "ty", "tz", "qx", "qy", "qz", "qw")
 _PB_TIMESTAMP, _PB_SECONDS, _PB_NANOS = 0x0A, 0x08, 0x10
 _PB_DOUBLE_TAGS = (0x09, 0x11, 0x19, 0x21)
 _MESSAGE = int(Opcode.MESSAGE)  # a plain int: a constant in the numba loop
-# Timestamps are limited to 2**35 s (1089 years): a varint of 5 bytes at most.
-_MAX_SECONDS = 1 << 35
+# Timestamps are limited to 2**34 s (544 years): in nanoseconds below 2**64 (the MCAP
+# log time is a uint64; 2**35 s would overflow it), and a varint of 5 bytes at most.
+_MAX_SECONDS = 1 << 34
 # The widest timestamp field: its tag and length, and tag and varint of seconds and of
 # nanos (5 bytes each).
 _TIMESTAMP_MAX = 2 + 2 * (1 + 5)
@@ -146,7 +147,7 @@ def frame_transform_records(
     first_sequence : int
         Sequence number of the first record.
     log_time_ns : numpy.ndarray
-        ``(n,)`` uint64 log times [ns], below 2**35 s.
+        ``(n,)`` uint64 log times [ns], below 2**34 s.
     translation : numpy.ndarray
         ``(n, 3)`` translation of the child frame origin in the parent frame [m].
     quaternion : numpy.ndarray
