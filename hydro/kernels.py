@@ -42,7 +42,6 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 from scipy.interpolate import PchipInterpolator
-from scipy.signal import czt
 
 from .dataset import MATRIX_DIMS, pair_units
 from .encounter import encounter_frequency  # noqa: F401  (part of this module's interface)
@@ -120,6 +119,9 @@ def cosine_transform(omega: np.ndarray, f: np.ndarray, t: np.ndarray) -> np.ndar
     h = omega[1] - omega[0]
     dt = t[1] - t[0]
     x = h * t
+    # imported here: scipy.signal costs a run that never makes a kernel ~0.3 s of start-up
+    from scipy.signal import czt
+
     # czt gives Σ_{n>=0} f_{n+1} e^{i n k h dt}; shift by one step for ω_j = j h.
     sums = czt(f[1:-1], m=t.size, w=np.exp(1j * h * dt), a=1.0, axis=0)
     body = np.real(sums * np.exp(1j * x)[:, None]) * (h * np.sinc(x / (2 * np.pi)) ** 2)[:, None]

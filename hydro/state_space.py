@@ -23,7 +23,6 @@ from typing import Sequence
 
 import numpy as np
 import xarray as xr
-from scipy.signal import StateSpace, lsim
 
 from .dataset import MATRIX_DIMS
 from .forward_speed import HEAVE, PITCH, ZERO_SPEED_NAMES, apply_forward_speed, zero_speed_radiation
@@ -799,5 +798,7 @@ def simulate_response(ss: RadiationStateSpace, t: np.ndarray, velocity: np.ndarr
     a_r, b_r, c_r, d_r = ss.block()
     if ss.n_states == 0:
         return v @ d_r.T
+    from scipy.signal import StateSpace, lsim  # here: scipy.signal is slow to import, and runs never need it
+
     _, y, _ = lsim(StateSpace(a_r, b_r, c_r, d_r), v, t, interp=True)
     return np.asarray(y).reshape(t.size, ss.n_dof)
