@@ -1,93 +1,20 @@
 """Waves made by an oscillating uniform pressure on a 2-D strip moving at constant speed.
 
 The water under an SES cushion is pushed down by the oscillating part of the cushion
-pressure, which changes the cushion air volume (docs/model.md, "Cushion-generated
-waves"; Söding's "oscillating waves due to cushion pressure oscillations", 2-D flow in vertical
-longitudinal planes between the hulls). This module gives, per unit beam and per unit
-pressure amplitude, the displaced water volume under the strip and its first moment,
-exactly (linear, deep water, ideal flow), the surface elevation at the strip's two
-ends (what the seal gaps see), the power radiated, and a stable low-order state-space
-fit for the time domain.
+pressure, which changes the cushion air volume (Söding's "oscillating waves due to
+cushion pressure oscillations", 2-D flow in vertical longitudinal planes between the
+hulls). This module gives, per unit beam and per unit pressure amplitude, the
+displaced water volume under the strip and its first moment, exactly (linear, deep
+water, ideal flow: closed forms in E₁, Si and Ci, nothing integrated numerically),
+the surface elevation at the strip's two ends (what the seal gaps see), the power
+radiated, and a stable low-order state-space fit for the time domain.
 
-Problem
--------
-Body frame x forward, moving at speed U ≥ 0 towards +x; the strip is
-x_aft ≤ x ≤ x_fwd, length L = x_fwd − x_aft, centre x_c. Pressure
-p(x, t) = Re{p̂ χ(x) e^{+iω t}}, χ = 1 on the strip, 0 elsewhere (ω is the
-encounter frequency). Linearised, with D/Dt = ∂t − U∂x and φ harmonic in z < 0:
-
-    ρ Dφ/Dt + ρ g ζ + p = 0,      Dζ/Dt = φ_z      on z = 0.
-
-With f̂(k) = ∫ f e^{−ikx} dx and deep water (φ̂_z = |k| φ̂):
-
-    ζ̂(k) = − p̂ χ̂(k) |k| / (ρ D(k)),      D(k) = g|k| − (ω − Uk)².
-
-The displaced volume per unit beam, V̂ = −∫ χ ζ̂ dx, and its moment about x = 0,
-M̂ = −∫ x χ ζ̂ dx, follow by Parseval with χ̂(k) = e^{−ikx_c} S(k),
-S(k) = 2 sin(kL/2)/k:
-
-    V̂/p̂ = (1/2πρ) ∫ |k| S² / D dk,
-    M̂/p̂ = x_c V̂/p̂ + (1/2πρ) ∫ −i |k| S S′ / D dk.
-
-Radiation condition
--------------------
-The real zeros of D(k) are the free waves (σ = ω − Uk is their earth-frame
-frequency, σ² = g|k|). Causality is imposed by Rayleigh's device: the pressure grows
-like e^{εt} from t = −∞, i.e. ω → ω − iε, ε → 0⁺. Each real root k_j then leaves the
-real axis by Im δk = −2εσ_j/D′(k_j) (D′ = dD/dk), and the Plemelj formula turns the
-integral into a principal value plus ∓iπ times the residue. With τ = Uω/g there are
-four real roots for τ < 1/4 (two with k > 0 and two with k < 0; the longest of the
-k < 0 waves is faster than the strip and runs ahead, the other three trail behind)
-and two (k > 0, both behind) above; at τ = 1/4 the two k < 0 roots merge and the 2-D
-response is infinite (the group velocity of those waves equals U).
-
-Evaluation
-----------
-Nondimensional (K = kL, Ω = ω√(L/g), F = U/√(gL), τ = ΩF):
-
-    V̂/p̂ = (L/ρg) h(Ω, F),      M̂/p̂ = x_c V̂/p̂ + (L²/ρg) μ(Ω, F).
-
-On each half-line K = ±m the denominator is a quadratic in m,
-−F²(m − r₁)(m − r₂); partial fractions reduce h and μ to the two integrals
-
-    A(r) = ∫₀^∞ (1 − cos m) / (m (m − r)) dm,
-    B(r) = ∫₀^∞ [sin m/m − 2(1 − cos m)/m²] / (m − r) dm,
-
-which are closed-form in the exponential integral E₁ (complex roots) or in the sine
-and cosine integrals Si, Ci plus ±iπ times the residue (real roots on the path, on
-the side the Rayleigh damping puts them). Nothing is integrated numerically: one
-frequency costs a few microseconds and the result is exact to round-off. At U = 0
-it reduces to (q = ω²L/g)
-
-    h = (2/πq) [cos q Ci q + sin q (Si q + π/2) − ln q − γ] − (4i/q) sin²(q/2),
-
-which → 1 (the static depression p/ρg over L) as q → 0 and ≈ −(2/πq)(ln q + γ) −
-(2i/q)(1 − e^{−iq}) for q ≫ 1 (a logarithmic added mass: |V̂/p̂| ~ 2 ln q/(πρω²)).
-
-Limits and signs
-----------------
-- ω → 0 with U > 0 is the steady 2-D pressure-patch wave pattern (wavelength
-  2πU²/g); then h(0, F) = 1 − (2F²/π) f(1/F²), f(a) = −ln a − γ + cos a Ci a +
-  sin a (Si a + π/2), which is negative for F > 0.911 (F² > 0.830): at high Froude
-  number the water under a short patch rises (the depression is carried by the wave
-  behind).
-- Mean power put into the water per unit beam. In the body frame the cushion does
-  work P_c = −(ω/2) Im(V̂/p̂) |p̂|²; in the earth frame the moving patch also does
-  work through its horizontal force, and the total P_e = (|p̂|²/4ρ) Σ_j |k_j| S_j²
-  |σ_j|/|D′_j| ≥ 0 is the energy flux of the radiated waves. Each wave carries
-  body-frame power (ω/σ_j) times its earth-frame flux (wave action), so P_c < 0 is
-  possible at forward speed (the wave with σ_j < 0, k_j ≈ ω/U + √(gk)/U, carries
-  negative energy in the body frame): the water compliance is then not passive,
-  the energy comes from the propulsion. At U = 0, P_c = P_e ≥ 0. The difference is
-  the work of the horizontal pressure force on the sloping surface,
-  P_e − P_c = (U/2) Re{p̂* (ζ̂(x_fwd) − ζ̂(x_aft))}.
-- End elevations: the same partial fractions with the weights (e^{iK} − 1)/(iK)
-  (forward end) and (1 − e^{−iK})/(iK) (aft end) in place of S̃².
-
-Assumptions: linear, deep water, 2-D (no side leakage of waves: the limit of infinitely
-deep side walls), uniform pressure over the strip, inviscid. The 3-D free patch (no
-walls) is :mod:`ses_sim.hydro.cushion_patch`. See docs/model.md, "Cushion-generated
-waves" for the derivation in full.
+Body frame x forward, speed U ≥ 0, ``e^{+iωt}`` with ω the encounter frequency; the
+radiation condition is Rayleigh's (ω → ω − iε). The 2-D strip is the limit of
+infinitely deep side walls; the 3-D free patch (no walls) is
+:mod:`ses_sim.hydro.cushion_patch`. The problem, the derivation, the closed forms,
+their limits, the energy balance and the fit are in docs/model.md, "Cushion-generated
+waves".
 """
 
 from __future__ import annotations

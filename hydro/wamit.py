@@ -3,64 +3,11 @@
 :func:`read_wamit` turns the nondimensional WAMIT files of one body into the
 dataset of :mod:`ses_sim.hydro.dataset` (dimensional, ascending finite ``omega``,
 ``added_mass_inf`` from the infinite-frequency rows), validated with
-:func:`ses_sim.hydro.dataset.validate_hydro`.
-
-File formats (WAMIT v7 User Manual, ch. 5 "Output files"; ch. 3 for the
-definitions), one whitespace-separated record per line, no header:
-
-- ``.1``   ``PER  I  J  Abar_ij  Bbar_ij`` (only ``Abar`` on the PER <= 0 rows)
-- ``.3``   ``PER  BETA  I  Mod(Xbar_i)  Pha(Xbar_i)  Re(Xbar_i)  Im(Xbar_i)``
-- ``.hst`` ``I  J  Cbar_ij``
-
-Conventions, and what this reader does with them:
-
-- **First column** is the wave period in seconds (WAMIT's default IPEROUT=1;
-  files written with frequencies or wavenumbers in that column are not
-  supported). ``PER = 0`` is the **infinite-frequency** limit (zero period) and
-  ``PER < 0`` (written as -1) the **zero-frequency** limit (infinite period).
-  Only the added mass is given on those rows. Sources: OpenFAST HydroDyn
-  ``WAMIT.f90`` ("Periods less than zero in WAMIT represent infinite period =
-  zero frequency", "Periods equal to zero ... represent infinite frequency");
-  bemio's WAMIT reader (``Wave period = zero`` -> ``am.inf``); BEMRosetta
-  ``Wamit::Load_1``; Capytaine 3.0 ``capytaine.io.wamit.export_wamit_1``
-  (omega = inf written as PER = 0, omega = 0 as PER = -1). The PER = 0 rows are
-  required (they give ``added_mass_inf``); the PER = -1 rows are read and
-  dropped (the data model has no zero-frequency slot).
-- **Indices** 1..6 are surge, sway, heave, roll, pitch, yaw about the body
-  origin. ``A_ij``/``B_ij`` is the force in mode i due to motion in mode j
-  (OpenFAST stores ``HdroAddMs(:, I, J)``), i.e. I = ``influenced_dof``,
-  J = ``radiating_dof``. Indices above 6 (more bodies, generalized modes) are
-  ignored. WAMIT leaves out coefficients that vanish by symmetry, so a missing
-  off-diagonal pair reads as 0; a missing diagonal entry of a requested DOF is
-  an error (the mode was not solved).
-- **Nondimensionalisation** with the length scale L (WAMIT's ULEN):
-  ``Abar = A/(rho L^k)``, ``Bbar = B/(rho L^k omega)``, ``Cbar = C/(rho g L^k)``,
-  ``Xbar = X/(rho g a L^m)``; k = 3, 4, 5 for A and B when both, one or none of
-  i, j are translational (2, 3, 4 for C); m = 2 for forces, 3 for moments.
-  ``omega = 2 pi/PER`` is the wave frequency. Wave amplitude a = 1 m here, so
-  ``excitation`` is per metre of wave amplitude, as in our data model.
-- **Time and phase**: WAMIT outputs mean ``Re{(U + iV) e^{+iωt}}`` with the phase
-  relative to the incident-wave elevation at X = Y = 0, ``Re{a e^{iωt}}``
-  (manual §3, eq. 3.1-3.2; a positive phase leads the wave). That is our
-  ``e^{+iωt}`` convention and our x = 0 phase reference: no conjugation.
-  ``Re``/``Im`` are used; ``Mod``/``Pha`` (degrees) are checked against them
-  (a file from a tool writing the phase lag instead fails loudly).
-- **Heading** BETA is the direction the waves travel in, from +x towards +y:
-  the incident potential is ``~ e^{-ik(x cos β + y sin β)} e^{iωt}`` (manual
-  §15.1), so β = 0 travels towards +x. Our head seas travel towards -x
-  (``ζ = Re{a e^{i(ωt + kx)}}``, docs/model.md, Conventions), which is β = 180°: the default.
-  Capytaine's ``wave_direction = π`` is the same wave; its exporter conjugates
-  its ``e^{-iωt}`` forces when writing the .3 file.
-- **Hydrostatics**: WAMIT's .hst matrix includes the gravity term of the body
-  mass, ``-m g z_G`` in C44 and C55 (and C46, C56 terms in x_G, y_G). Our data
-  model holds buoyancy only. Run WAMIT with the centre of gravity on the
-  waterline (as the IEA-15MW WAMIT model does) or pass ``mgzg_Nm`` = m g z_G
-  of the WAMIT run to add it back to C44 and C55.
-- WAMIT files do not hold the displaced volume, the draft or the trim: pass them
-  (the volume is printed in the WAMIT ``.out`` header, "Volumes (VOLX,VOLY,VOLZ)").
-
-Everything is multiplied by ``n_hulls`` (identical hulls at the same x,
-interaction neglected, docs/model.md, BEM data), as in :func:`ses_sim.hydro.dataset.from_capytaine`.
+:func:`ses_sim.hydro.dataset.validate_hydro`. Everything is multiplied by
+``n_hulls`` (identical hulls at the same x, interaction neglected), as in
+:func:`ses_sim.hydro.dataset.from_capytaine`. The file formats, WAMIT's conventions
+(periods, indices, nondimensionalisation, phase, heading, hydrostatics) and what this
+reader does with each are in docs/model.md, "BEM data", *WAMIT files*.
 """
 
 from __future__ import annotations

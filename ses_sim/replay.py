@@ -5,60 +5,11 @@ Rerun recording and opens it in the viewer, saves it as an ``.rrd`` or serves it
 ``ses-sim run --rerun`` sends the same recording while the run goes
 (:class:`LiveRerun`). Rerun's own MCAP importer shows the log's
 ``Float64MultiArray`` messages as unnamed series; this module gives every channel
-its name and unit and adds the 3-D scene (docs/model.md, Logs).
-
-Recording layout (timeline ``sim_time``, a duration [s] from the run start):
-
-* ``world`` — right-handed, z up; x forward, y to port. It is the body frame of
-  docs/model.md (Conventions) at rest: it moves with the craft at the run speed, its origin is at
-  the CG's longitudinal position on the outer calm waterline of the equilibrium.
-* ``world/hull`` — ``Transform3D`` of the motions: translation ``(0, 0, η3)`` and a
-  rotation ``η5`` about +y (right-handed, so positive pitch is bow down and a hull
-  point at x moves up by ``η3 − x sin η5``).
-* ``world/hull/demihull_port``, ``world/hull/demihull_starboard``,
-  ``world/hull/wet_deck`` — static meshes in the hull frame; the equilibrium
-  sinkage and trim are built into their vertices, so that zero motion is the
-  equilibrium pose. Each side hull is drawn in its own shape, whatever its kind,
-  from its section table (:func:`ses_sim.hull_geometry.section_table`, the table
-  its buoyancy is computed from; :func:`ses_sim.replay_scene.hull_outline`): every station's outline,
-  port and starboard of the hull's centreplane at ``±spacing/2``, joined station to
-  station, with end caps, keel and deck (a box hull is its box). The wet deck spans
-  between the hulls' inner sides at its underside, station by station; its
-  thickness is for display only.
-* ``world/hull/bow_seal``, ``world/hull/bag`` — the seal outlines of the log's
-  ``seal_shape`` group, per scene frame: :meth:`ses_sim.log_channels.SealGeometry.points`
-  of the logged ``bow_immersion`` and ``bag_contact_length`` (the function the log
-  writer uses, so the drawn outline is the logged one, at the scene rate instead of
-  10 Hz), repeated across the cushion beam and given the same equilibrium pose as
-  the meshes. The finger line runs from the wet deck to the water and, where the
-  fingers are immersed, aft along it; one strip joins the lines across the beam at
-  their tips and at the wet deck. The bag hangs from the wet deck at the aft cushion
-  edge, lies on the water over its contact length and rises to the transom.
-* ``world/water`` — the incident wave surface along the hulls, a ``Mesh3D`` strip
-  across the craft (long-crested head seas do not vary across it).
-* ``world/bow_gap``, ``world/stern_gap`` — the logged leakage gaps, as vertical
-  segments from the seal edges down by ``gap_bow`` / ``gap_stern``.
-* ``plots/<subsystem>/<channel>`` — ``Scalars``, named ``"<channel> [<unit>]"``. The
-  subsystem is the log's own, ``ds[channel].attrs["subsystem"]`` (the ``subsystems``
-  channel metadata, the panel each subsystem declares for its channel); the panels
-  are titled and ordered by :data:`ses_sim.log_channels.PANEL_TITLES`, a panel not
-  in it (one a subsystem adds) gets its own name, a channel in none goes to ``other``.
-
-The wave surface is rebuilt exactly: the log's ``sea`` record holds every wave
-component (:func:`ses_sim.waves.sea_record`), evaluated on a grid along the hulls
-with the ramp of the ``run`` record. The rebuilt surface is checked against the
-logged ``wave_stern_seal`` / ``wave_cg`` / ``wave_bow_seal``. If it does not match
-(with a ``RuntimeWarning``), or the log has no components, the water is drawn as the
-piecewise-linear line through those three logged elevations instead.
-
-Per-sample data goes with ``send_columns`` (one call per entity, never one
-``log`` per sample): a one-hour 100 Hz log (41 channels, 400 wave components)
-becomes a 340 MB ``.rrd`` in about 2.5-3 s on a 2-core machine, reading the MCAP
-included.
-The 3-D scene is sent at the log rate up to ``max_scene_frames`` frames, and at
-every n-th sample beyond (a one-hour 100 Hz log: 10 Hz), because the wave surface
-costs ``n_frames × n_grid × n_components`` and the viewer needs no more for a
-picture; the plots always get every sample.
+its name and unit and adds the 3-D scene: the hull meshes, seal outlines, leakage
+gaps and the wave surface rebuilt from the logged components
+(:mod:`ses_sim.replay_scene`, :mod:`ses_sim.replay_water`), sent by
+:mod:`ses_sim.replay_send`. The recording's entities, frames and rates are in
+docs/model.md, "Logs", *The replay recording*.
 """
 
 from __future__ import annotations
