@@ -161,6 +161,34 @@ def _passivity_rows(poles: np.ndarray, omega: np.ndarray | None) -> np.ndarray |
     return None if omega is None else basis(1j * omega, poles).real
 
 
+def starting_poles(omega: np.ndarray, order: int) -> np.ndarray:
+    """Gustavsen's start of a vector fit of ``order`` states over the band ``omega`` [rad/s].
+
+    Lightly damped pairs spread over the band (plus a real pole for odd orders), so
+    every resonance has a pole near it; upper poles [1/s] as :func:`upper_poles` gives.
+    """
+    n_pairs = order // 2
+    beta = np.linspace(omega[0], omega[-1], n_pairs)
+    poles = list(-0.01 * beta + 1j * beta)
+    if order % 2:
+        poles.append(complex(-np.mean(omega), 0.0))
+    return np.array(poles, dtype=complex)
+
+
+def relocated_poles(poles: np.ndarray, sigma_coef: np.ndarray) -> np.ndarray:
+    """The zeros of σ(s) = 1 + Σ c̃ φ(s), stabilised: the poles of the next relocation step.
+
+    ``sigma_coef`` are the real basis coefficients c̃ of σ on ``poles`` (one per state).
+    """
+    a, b = realize(poles)
+    return upper_poles(stabilize(np.linalg.eigvals(a - np.outer(b, sigma_coef))))
+
+
+def same_poles(new: np.ndarray, old: np.ndarray) -> bool:
+    """Whether a relocation step left the pole set unchanged (to 1e-10 relative): converged."""
+    return new.size == old.size and np.allclose(np.sort_complex(new), np.sort_complex(old), rtol=1e-10, atol=0)
+
+
 def vector_fit(omega: np.ndarray, k: np.ndarray, w_re: np.ndarray, w_im: np.ndarray,
                 order: int, omega_con: np.ndarray | None,
                 slope0: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -190,26 +218,15 @@ def vector_fit(omega: np.ndarray, k: np.ndarray, w_re: np.ndarray, w_im: np.ndar
         Real basis coefficients, one per state.
     """
     s = 1j * omega
-    # Gustavsen's start: lightly damped pairs spread over the band (plus a
-    # real pole for odd orders), so every resonance has a pole near it.
-    n_pairs = order // 2
-    beta = np.linspace(omega[0], omega[-1], n_pairs)
-    poles = list(-0.01 * beta + 1j * beta)
-    if order % 2:
-        poles.append(complex(-np.mean(omega), 0.0))
-    poles = np.array(poles, dtype=complex)
+    poles = starting_poles(omega, order)
     for _ in range(VF_ITERATIONS):
         phi = basis(s, poles)
         n = phi.shape[1]
         # σ(s)K(s) ≈ Σ c φ, σ = 1 + Σ c̃ φ: linear in (c, c̃) (SK linearisation).
         r, rhs = weighted_rows(np.hstack([phi, -k[:, None] * phi]), k, w_re, w_im)
         x = constrained_lstsq(r, rhs, _static_constraints(poles, n))
-        a, b = realize(poles)
-        # The zeros of σ are the relocated poles.
-        zeros = np.linalg.eigvals(a - np.outer(b, x[n:]))
-        new = upper_poles(stabilize(zeros))
-        converged = new.size == poles.size and np.allclose(
-            np.sort_complex(new), np.sort_complex(poles), rtol=1e-10, atol=0)
+        new = relocated_poles(poles, x[n:])
+        converged = same_poles(new, poles)
         poles = new
         if converged:
             break
