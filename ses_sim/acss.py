@@ -6,7 +6,9 @@ one :class:`~ses_sim.subsystems.closed_cushion.ClosedCushion` each cushion. The 
 the generated right-hand side and the Runge–Kutta loop are the project's own
 (:mod:`ses_sim.assembly`, :mod:`ses_sim.integrator`), as for a surface effect ship; the
 radiation memory is the integrator's direct convolution with the coupled kernels
-(:func:`ses_sim.hydro.kernels.retardation_kernels`). Zero speed, head or calm seas.
+(:func:`ses_sim.hydro.kernels.retardation_kernels`), or (``memory="state-space"``) the
+states of a common-pole fit of the coupled memory matrix
+(:func:`ses_sim.hydro.matrix_fit.fit_memory_matrix`). Zero speed, head or calm seas.
 
 :func:`simulate_acss` returns an :class:`AcssRun`: the channels over time as an
 ``xarray.Dataset``, with a status and a message like ``scipy.integrate.solve_ivp``'s.
@@ -38,6 +40,7 @@ from .hydro.acss_barge import HEAD_SEAS, barge_of, total_stiffness, without_mode
 from .hydro.complex_values import split_complex
 from .hydro.dataset import read_hydro, write_hydro
 from .hydro.kernels import ogilvie_check, retardation_kernels
+from .hydro.matrix_fit import MATRIX_FIT_ADDED_MASS_TOLERANCE, MATRIX_FIT_TOLERANCE, fit_memory_matrix
 from .integrator import STATUS_OK
 from .mcap_log import LogWriter
 from .run import BREAKING_STEEPNESS, package_versions
@@ -67,6 +70,9 @@ class AcssModel:
     ogilvie : the kernels' Ogilvie check against the BEM data
         (:func:`ses_sim.hydro.kernels.ogilvie_check`).
     dt_s : the time step the kernels were sampled for [s].
+    memory : ``"convolution"`` or ``"state-space"``.
+    radiation_ss : the realisation's ``[[A_r, B_r], [C_r, D_r]]`` (state-space; (1, 1) zeros otherwise).
+    realization : the :class:`ses_sim.hydro.matrix_fit.MatrixRealization` (state-space), else None.
     """
 
     data: xr.Dataset
@@ -75,6 +81,9 @@ class AcssModel:
     kernel_half: np.ndarray
     ogilvie: xr.Dataset
     dt_s: float
+    memory: str = "convolution"
+    radiation_ss: np.ndarray = field(default_factory=lambda: np.zeros((1, 1)), repr=False)
+    realization: object = None
     _code: list = field(default_factory=list, repr=False, compare=False)
 
     @property
@@ -103,9 +112,15 @@ class AcssModel:
             y[self.layout.state(name)] = value
         return y
 
+    @property
+    def n_memory_states(self) -> int:
+        """States of the state-space memory at the end of ``y`` (0 for the convolution)."""
+        return 0 if self.realization is None else self.realization.n_states
+
 
 def acss_model(data: xr.Dataset, dt_s: float, kernel_duration_s: float = DEFAULT_KERNEL_DURATION_S,
-               c_d: float = WALL_C_D) -> AcssModel:
+               c_d: float = WALL_C_D, memory: str = "convolution", fit_tolerance: float = MATRIX_FIT_TOLERANCE,
+               fit_added_mass_tolerance: float = MATRIX_FIT_ADDED_MASS_TOLERANCE) -> AcssModel:
     """Subsystems, layout and kernels of a coupled BEM dataset for time step ``dt_s``.
 
     Parameters
@@ -120,14 +135,28 @@ def acss_model(data: xr.Dataset, dt_s: float, kernel_duration_s: float = DEFAULT
         Length of the radiation kernels [s].
     c_d : float
         Discharge coefficient of the gaps under the walls.
+    memory : {"convolution", "state-space"}
+        The radiation memory: the direct convolution with the kernels, or the states of
+        the common-pole fit of the memory matrix (the kernels are still made, for their
+        Ogilvie check).
+    fit_tolerance, fit_added_mass_tolerance : float
+        The B and A tolerances of that fit (:func:`ses_sim.hydro.matrix_fit.fit_memory_matrix`;
+        it raises ValueError when no order reaches them).
     """
     t = np.arange(0.0, kernel_duration_s + 0.25 * dt_s, 0.5 * dt_s)
     kernels = retardation_kernels(data, t)
     dims = ("time", "influenced_dof", "radiating_dof")
     k_half = np.ascontiguousarray(kernels["K"].transpose(*dims).values.real)
-    body = GeneralizedBody(data, k_half[0])
+    ogilvie = ogilvie_check(data, kernels)
+    if memory == "state-space":
+        fit = fit_memory_matrix(data, tolerance=fit_tolerance, added_mass_tolerance=fit_added_mass_tolerance)
+        body = GeneralizedBody(data, np.zeros_like(k_half[0]), memory, fit)
+        layout = Layout([body] + [ClosedCushion(data, str(c), c_d) for c in data.cushion.values])
+        return AcssModel(data, layout, layout.default_parameters(), np.zeros((1, *k_half.shape[1:])), ogilvie,
+                         dt_s, memory, fit.packed(), fit)
+    body = GeneralizedBody(data, k_half[0], memory)
     layout = Layout([body] + [ClosedCushion(data, str(c), c_d) for c in data.cushion.values])
-    return AcssModel(data, layout, layout.default_parameters(), k_half, ogilvie_check(data, kernels), dt_s)
+    return AcssModel(data, layout, layout.default_parameters(), k_half, ogilvie, dt_s)
 
 
 @dataclass(frozen=True)
@@ -175,13 +204,13 @@ def simulate_acss(model: AcssModel, duration_s: float, *, sea: WaveComponents | 
     layout, dt = model.layout, model.dt_s
     sea = calm() if sea is None else sea
     n_steps = int(round(duration_s / dt))
-    y = model.initial_state(initial)
+    y = np.concatenate([model.initial_state(initial), np.zeros(model.n_memory_states)])
     excitation = head_sea_excitation(model.data, sea) if sea.n_components else None
     waves = wave_table(sea, 0.0, dt, n_steps, layout.wave_terms, excitation, ramp_s).columns
     velocity = np.zeros((n_steps + 1, layout.n_dof))
     log = np.empty((n_steps // log_every + 1, layout.n_out))
     status, steps, logged = model.code.integrate_steps(y, 0, n_steps, dt, waves, model.kernel_half, velocity,
-                                                 np.zeros((1, 1)), model.params, log_every, log, True)
+                                                 model.radiation_ss, model.params, log_every, log, True)
     time = np.arange(logged) * (log_every * dt)
     traces = xr.Dataset({ch.name: ("time", log[:logged, k], {"units": ch.units, "long_name": ch.description})
                          for k, ch in enumerate(layout.channels)}, coords={"time": time})

@@ -10,7 +10,9 @@ massless but carry the water's added mass (docs/model.md, "Cushion modes"):
 ``C_hs`` is the hydrostatic stiffness of the walls and of the modes (ρg∫f_i f_j dS);
 the air term is each cushion's contribution to the summed signal ``force_<state>``
 (:mod:`ses_sim.subsystems.closed_cushion`); the memory is the direct convolution of
-the integrator with the kernels of the coupled ``B(ω)``. A DOF's force and
+the integrator with the kernels of the coupled ``B(ω)``, or (``memory="state-space"``)
+the common-pole realisation of :func:`ses_sim.hydro.matrix_fit.fit_memory_matrix`,
+its states the run-time sized block at the end of ``y``. A DOF's force and
 acceleration are each one stage over a tuple of signals, so the number of modes comes
 from the data, not from the code.
 """
@@ -61,6 +63,45 @@ def memory_force(memory_history, index: float, h_mem: float, P, offset: int, vel
     return -(memory_history[int(index)] + h_mem * row_dot(P, offset, velocities))
 
 
+@kernel
+def memory_state_space(memory_history, index: float, radiation_ss, y, dy, offset: int, block: float,
+                       velocities) -> float:
+    """Radiation memory of DOF k from the common-pole realisation; writes the rates of the states DOF k's
+    velocity drives into ``dy[offset:]``.
+
+    ``radiation_ss = [[A_r, B_r], [C_r, D_r]]`` (:meth:`ses_sim.hydro.matrix_fit.MatrixRealization.packed`):
+    input DOF k drives states ``k·block ... (k+1)·block − 1`` only, through ``B_r[:, k]``, and
+    ``A_r`` is the pole block (1 × 1 and 2 × 2: bandwidth 1) once per input, so only that band
+    is visited. The force is ``−(S_k + C_r[k] x + D_r[k] q̇)``, ``S_k`` the integrator's
+    history sum (zero in a run: a single zero-lag kernel; the linearisation's memory input).
+    With no states (``radiation_ss`` of n_dof rows) it is ``−S_k``.
+    """
+    k = int(index)
+    n = len(velocities)
+    n_s = radiation_ss.shape[0] - n
+    f = memory_history[k]
+    if n_s <= 0:
+        return -f
+    m = int(block)
+    lo = k * m
+    v = velocities[k]
+    for i in range(lo, lo + m):
+        acc = radiation_ss[i, n_s + k] * v
+        for j in range(max(lo, i - 1), min(lo + m, i + 2)):
+            acc += radiation_ss[i, j] * y[offset + j]
+        dy[offset + i] = acc
+    row = n_s + k
+    for i in range(n_s):
+        f += radiation_ss[row, i] * y[offset + i]
+    for j in range(n):
+        f += radiation_ss[row, n_s + j] * velocities[j]
+    return -f
+
+
+#: the barge's radiation memory: the integrator's convolution, or the common-pole state space
+MEMORY_KINDS = ("convolution", "state-space")
+
+
 class GeneralizedBody(Subsystem):
     """The rigid body and the cushion modes of a coupled BEM dataset.
 
@@ -72,13 +113,27 @@ class GeneralizedBody(Subsystem):
         :func:`~ses_sim.hydro.cushion_modes.without_modes`): ``mass``,
         ``added_mass_inf``, ``hydrostatic_stiffness`` over its DOFs.
     kernel_at_zero : (n, n) array
-        K(0) of the coupled kernels, for the memory's closing term [N s/m ...].
+        K(0) of the coupled kernels, for the memory's closing term [N s/m ...] (convolution).
+    memory : {"convolution", "state-space"}
+        The convolution of the integrator, or the states of ``realization`` (run-time sized,
+        passed as ``radiation_ss``).
+    realization : MatrixRealization, optional
+        :func:`ses_sim.hydro.matrix_fit.fit_memory_matrix` of the data (state-space).
     """
 
     name = "body"
 
-    def __init__(self, data: xr.Dataset, kernel_at_zero: np.ndarray) -> None:
+    def __init__(self, data: xr.Dataset, kernel_at_zero: np.ndarray, memory: str = "convolution",
+                 realization=None) -> None:
         super().__init__(None)
+        if memory not in MEMORY_KINDS:
+            raise ValueError(f"memory must be one of {MEMORY_KINDS}, got {memory!r}")
+        self.memory = memory
+        self.runtime_sized_states = memory == "state-space"
+        self.memory_block = 0 if realization is None else realization.order
+        if self.runtime_sized_states and (realization is None or realization.dofs != tuple(
+                str(d) for d in data.radiating_dof.values)):
+            raise ValueError("memory='state-space' needs the data's memory-matrix realization, in its DOF order")
         self.dofs = tuple(str(d) for d in data.radiating_dof.values)
         n = len(self.dofs)
         dims = ("influenced_dof", "radiating_dof")
@@ -112,6 +167,7 @@ class GeneralizedBody(Subsystem):
             out[f"stiffness_{k}"] = self.stiffness[k]
             out[f"k0_{k}"] = self.kernel_at_zero[k]
             out[f"index_{k}"] = float(k)
+        out["memory_block"] = float(self.memory_block)
         return out
 
     def stages(self):
@@ -122,8 +178,13 @@ class GeneralizedBody(Subsystem):
         for k, d in enumerate(self.dofs):
             position = dof_states(d)[0]
             out.append(Stage(restoring_force, (f"P@stiffness_{k}", positions), (f"f_hydrostatic_{position}",)))
-            out.append(Stage(memory_force, ("rt.memory_history", f"p.index_{k}", "rt.h_mem", f"P@k0_{k}",
-                                            velocities), (f"f_radiation_{position}",)))
+            if self.memory == "state-space":
+                out.append(Stage(memory_state_space, ("rt.memory_history", f"p.index_{k}", "rt.radiation_ss", "rt.y",
+                                                      "rt.dy", "offset.runtime", "p.memory_block", velocities),
+                                 (f"f_radiation_{position}",)))
+            else:
+                out.append(Stage(memory_force, ("rt.memory_history", f"p.index_{k}", "rt.h_mem", f"P@k0_{k}",
+                                                velocities), (f"f_radiation_{position}",)))
             out.append(Stage(row_dot, (f"P@minv_{k}", forces), (acceleration_signal(d),)))
         return tuple(out)
 

@@ -1,0 +1,101 @@
+"""The barge's radiation memory as the states of a common-pole fit of the coupled memory matrix.
+
+:func:`ses_sim.hydro.matrix_fit.fit_memory_matrix` fits every entry of
+``K(jω) = B(ω) − B∞ + jω (A(ω) − A∞)`` of the coupled walls-and-lid data with one pole
+set; ``acss_model(..., memory="state-space")`` runs its states in the time loop in place
+of the convolution. Checked here, on the CI mesh's one-cushion barge (9 DOFs, as
+``test_acss_time_domain.py``):
+
+- the realisation's own matrices (A_r, B_r, C_r, D_r), evaluated here, give the BEM
+  A and B within the fit's tolerances over the BEM range, entry by entry, and are stable;
+- free decays (heave, pitch, roll): natural frequencies within 1 % of the convolution's
+  run and 5 % of Table I, damping ratios close;
+- small regular head waves: heave, pitch and the cushion pressure's first harmonics
+  against the convolution's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ses_sim.acss import acss_model, decay_fit, simulate_acss, static_deflection
+from ses_sim.analysis.harmonics import harmonic_fit, whole_periods
+from ses_sim.hydro.kernels import pair_scales
+from ses_sim.hydro.matrix_fit import fit_memory_matrix
+from ses_sim.waves import regular
+
+from test_acss_time_domain import DECAY, DT, TABLE_I, _data
+
+DIMS = ("omega", "influenced_dof", "radiating_dof")
+
+
+@pytest.fixture(scope="module")
+def one():
+    return _data(1)
+
+
+@pytest.fixture(scope="module")
+def models(one):
+    return {m: acss_model(one, DT, memory=m) for m in ("convolution", "state-space")}
+
+
+def test_the_realisation_reproduces_the_coupled_memory(one):
+    fit = fit_memory_matrix(one)
+    a_r, b_r, c_r, d_r = fit.block()
+    n = one.sizes["radiating_dof"]
+    assert a_r.shape == (fit.order * n,) * 2 and np.linalg.eigvals(a_r).real.max() < 0
+    omega = one.omega.values
+    k = np.array([c_r @ np.linalg.solve(1j * w * np.eye(a_r.shape[0]) - a_r, b_r) + d_r for w in omega])
+    a_mem = (one["added_mass"] - one["added_mass_inf"]).transpose(*DIMS).values
+    b_mem = one["radiation_damping"].transpose(*DIMS).values
+    a_scale = pair_scales(np.abs(one["added_mass"]).max("omega")).values
+    b_scale = pair_scales(np.abs(one["radiation_damping"]).max("omega")).values
+    eb = np.abs(k.real - b_mem).max(axis=0) / b_scale
+    ea = np.abs(k.imag / omega[:, None, None] - a_mem).max(axis=0) / a_scale
+    print(f"\ncommon-pole fit: {fit.order} poles, {fit.n_states} states, B error {eb.max():.4f} (tolerance "
+          f"{fit.tolerance}), A error {ea.max():.4f} ({fit.added_mass_tolerance}); Hermitian part's smallest "
+          f"eigenvalue {fit.passivity_ratio:+.3f} of the largest; {fit.fit_time_s:.2f} s")
+    assert eb.max() <= fit.tolerance and ea.max() <= fit.added_mass_tolerance
+    np.testing.assert_allclose(eb, fit.damping_error, atol=1e-9)
+    np.testing.assert_allclose(ea, fit.added_mass_error, atol=1e-9)
+    # the memory is there to fit: the diagonal damping is matched to a small share of its size
+    assert np.all(np.diag(eb) < 0.05)
+
+
+def test_free_decays_match_the_convolution_and_table_I(one, models):
+    found = {}
+    for memory, model in models.items():
+        for dof, (state, value) in DECAY.items():
+            run = simulate_acss(model, 20.0, initial=static_deflection(one, dof, value))
+            assert run.status == "completed", run.message
+            found[memory, dof] = decay_fit(run.traces.time.values, run.traces[state].values)
+    print("\nfree decays, state-space memory against the convolution:")
+    for dof in DECAY:
+        (w_ss, z_ss), (w_cv, z_cv) = found["state-space", dof], found["convolution", dof]
+        print(f"  {dof:<5} {w_ss:.3f} rad/s (zeta {z_ss:.3f}) against {w_cv:.3f} ({z_cv:.3f}): "
+              f"{100 * (w_ss / w_cv - 1):+.2f} %, Table I {TABLE_I[1][dof]}")
+        assert w_ss == pytest.approx(w_cv, rel=0.01), dof
+        assert w_ss == pytest.approx(TABLE_I[1][dof], rel=0.05), dof
+    # heave radiates strongly: the memory's damping is what the decay measures
+    assert found["state-space", "Heave"][1] == pytest.approx(found["convolution", "Heave"][1], rel=0.03)
+    assert found["state-space", "Pitch"][1] == pytest.approx(found["convolution", "Pitch"][1], rel=0.05)
+
+
+def test_small_head_waves_match_the_convolution(models):
+    amplitude, omegas = 0.001, (3.5, 4.3, 5.5)
+    first = {m: {ch: [] for ch in ("heave", "pitch", "p_cushion")} for m in models}
+    for memory, model in models.items():
+        for w in omegas:
+            run = simulate_acss(model, 60.0, sea=regular(2 * amplitude, 2 * np.pi / w), ramp_s=10.0)
+            assert run.status == "completed", run.message
+            t = run.traces.time.values
+            window = whole_periods(t, w, t[-1], 20)
+            for ch in first[memory]:
+                first[memory][ch].append(harmonic_fit(t[window], run.traces[ch].values[window], w, 3).first)
+    print("\nsmall head waves, state-space memory against the convolution (|difference| / peak):")
+    for ch in first["convolution"]:
+        ss, cv = np.array(first["state-space"][ch]), np.array(first["convolution"][ch])
+        error = np.abs(ss - cv) / np.abs(cv).max()
+        print(f"  {ch:<9} " + "  ".join(f"{w:.1f}: {e:.4f}" for w, e in zip(omegas, error)))
+        assert error.max() < 0.02, ch
