@@ -436,21 +436,23 @@ def run_acss(vessel: AcssVessel, sea: WaveComponents, duration_s: float, dt_s: f
     return run
 
 
-#: barge models made in this process, by the data's sha256, the modes kept, the time step, the kernel window
-#: and the walls' c_d
+#: barge models made in this process, by the data's sha256, the modes kept, the time step, the kernel window,
+#: the walls' c_d and the radiation memory
 _MODELS: dict[tuple, AcssModel] = {}
 
 
 def cached_acss_model(vessel: AcssVessel, data: xr.Dataset, sha256: str, dt_s: float) -> AcssModel:
     """:func:`acss_model` of a vessel file's data, made once per process (the kernels of a
     set of runs, e.g. an RAO set's cases, are the same)."""
+    memory = vessel.hydro.radiation_memory
     key = (sha256, vessel.modes.model_dump_json(), float(dt_s), float(vessel.hydro.kernel_duration_s),
-           float(vessel.walls.c_d))
+           float(vessel.walls.c_d), memory)
     if key not in _MODELS:
         try:
-            _MODELS[key] = acss_model(data, dt_s, vessel.hydro.kernel_duration_s, c_d=vessel.walls.c_d)
-        except ValueError as err:   # kernels that do not decay within the window, a grid too coarse
-            raise HydroDataError(f"hydro.kernel_duration_s: {str(err).splitlines()[0]}") from None
+            _MODELS[key] = acss_model(data, dt_s, vessel.hydro.kernel_duration_s, c_d=vessel.walls.c_d, memory=memory)
+        except ValueError as err:   # kernels that do not decay within the window, a grid too coarse; a fit short
+            name = "radiation_memory" if str(err).startswith("memory matrix fit") else "kernel_duration_s"
+            raise HydroDataError(f"hydro.{name}: {str(err).splitlines()[0]}") from None
         error = _MODELS[key].ogilvie.attrs["max_added_mass_error"]
         if error > OGILVIE_WARNING:
             LOG.warning("the coupled kernels rebuild the BEM added mass to %.2f of a pair's scale only (worst "

@@ -64,6 +64,9 @@ class AcssHydro(_Strict):
     omega_max_rad_s: Frequency = 7.8
     d_omega_rad_s: Frequency = 0.2
     kernel_duration_s: Annotated[float, Field(ge=0.5, le=200.0)] = 10.0
+    #: the radiation memory in the time loop: the direct convolution with the kernels, or the states of
+    #: the common-pole fit of the coupled memory matrix (ses_sim.hydro.matrix_fit)
+    radiation_memory: Literal["convolution", "state-space"] = "convolution"
 
     @model_validator(mode="after")
     def _range(self) -> "AcssHydro":

@@ -99,3 +99,20 @@ def test_small_head_waves_match_the_convolution(models):
         error = np.abs(ss - cv) / np.abs(cv).max()
         print(f"  {ch:<9} " + "  ".join(f"{w:.1f}: {e:.4f}" for w, e in zip(omegas, error)))
         assert error.max() < 0.02, ch
+
+
+def test_the_vessel_file_switches_the_memory():
+    """``hydro.radiation_memory = "state-space"`` in a barge's file runs the fit's states (default: convolution)."""
+    from ses_sim.acss import cached_acss_model, read_acss_data, run_acss
+    from ses_sim.acss_config import acss_from_toml, load_acss
+
+    base = load_acss("acss-barge")
+    assert base.hydro.radiation_memory == "convolution"
+    vessel = acss_from_toml(base.source_text.replace("[hydro]\n", '[hydro]\nradiation_memory = "state-space"\n'),
+                            source_path=base.source_path)
+    data = read_acss_data(vessel)
+    model = cached_acss_model(vessel, *data, DT)
+    assert model.memory == "state-space" and model.n_memory_states == model.realization.n_states > 0
+    assert model.kernel_half.shape[0] == 1                      # no convolution left
+    run = run_acss(vessel, regular(0.002, 2 * np.pi / 4.3), 5.0, DT, data=data)
+    assert run.status == "completed", run.message
