@@ -75,6 +75,10 @@ def _parser() -> argparse.ArgumentParser:
                             "its response to the cushion pressure's oscillations, as a 2-D strip (deep side walls) "
                             "or a 3-D free patch (no walls) (cushion.water_response); default: as the vessel file "
                             "says")
+    craft.add_argument("--seal-water", choices=["incident", "cushion_waves"], default=None,
+                       help="the water the seal gaps and the wet deck see at the cushion's ends: the incident wave, "
+                            "or also the cushion-generated waves' end elevations (needs --water-response strip2d) "
+                            "(cushion.seal_water); default: as the vessel file says")
 
     r = sub.add_parser("run", parents=[common, craft], help="simulate a vessel in a head sea and write an MCAP log",
                        formatter_class=_Formatter,
@@ -263,7 +267,7 @@ def check_ranges(args, ranges) -> None:
 
 def _overridden(vessel, args):
     """The vessel with the command line's ``--speed-kn``, ``--ride-control``, ``--restoring``,
-    ``--keel-emergence`` and ``--water-response``."""
+    ``--keel-emergence``, ``--water-response`` and ``--seal-water``."""
     from .config import with_value
     from .errors import ConfigError
 
@@ -280,6 +284,8 @@ def _overridden(vessel, args):
         vessel = with_value(vessel, "hull.keel_emergence", args.keel_emergence, "--keel-emergence")
     if args.water_response is not None:
         vessel = with_value(vessel, "cushion.water_response", args.water_response, "--water-response")
+    if args.seal_water is not None:
+        vessel = with_value(vessel, "cushion.seal_water", args.seal_water, "--seal-water")
     return vessel
 
 
@@ -470,7 +476,7 @@ def _cmd_rao(args) -> int:
         from .acss_config import load_acss
 
         vessel = load_acss(args.vessel)
-        for option in ("speed_kn", "ride_control", "restoring", "keel_emergence", "water_response"):
+        for option in ("speed_kn", "ride_control", "restoring", "keel_emergence", "water_response", "seal_water"):
             if getattr(args, option) is not None:
                 raise ConfigError(f"--{option.replace('_', '-')}: {vessel.name} is an air-cushion supported "
                                   "structure (zero speed, closed cushions): leave the option out")

@@ -170,6 +170,9 @@ class Cushion(_Strict):
         "incident", description="the water under the cushion: the incident wave over the static depression, or "
         "also its response to the cushion pressure's oscillations, as a 2-D strip (the limit of deep side walls) "
         "or a 3-D free rectangular patch (no walls) (ses_sim.subsystems.cushion_waves)")
+    seal_water: Literal["incident", "cushion_waves"] = Field(
+        "incident", description="the water the seal gaps and the wet-deck clearance see at the cushion's ends: the "
+        "incident wave, or also the end elevations of the cushion-generated waves (water_response = \"strip2d\")")
 
     @property
     def length_m(self) -> float:
@@ -341,6 +344,10 @@ class Vessel(_Strict):
         c = self.cushion
         if c.x_fwd_m <= c.x_aft_m:
             raise ValueError("cushion.x_fwd_m: must be forward of cushion.x_aft_m")
+        if c.seal_water == "cushion_waves" and c.water_response != "strip2d":
+            raise ValueError(f"cushion.seal_water: \"cushion_waves\" needs the end elevations of the 2-D strip, but "
+                             f"cushion.water_response is \"{c.water_response}\": set it to \"strip2d\", or "
+                             "seal_water to \"incident\"")
         if c.wet_deck_height_m <= 0.0:
             raise ValueError(f"cushion.wet_deck_height_m: {c.wet_deck_height_m} m puts the wet deck below the "
                              "waterline: the cushion needs it above the water")

@@ -117,6 +117,7 @@ def equilibrium_table(eq: Equilibrium) -> str:
         ("trim (bow down +)", np.degrees(eq.trim_rad), "deg"),
         ("side hulls", f"{eq.model.vessel.hull.kind}, {eq.model.vessel.hull.restoring}", "restoring"),
         ("water under the cushion", eq.model.vessel.cushion.water_response, "(cushion.water_response)"),
+        ("water at the seals", eq.model.vessel.cushion.seal_water, "(cushion.seal_water)"),
         ("side-hull draft at CG", eq.draft_m, "m"),
         ("cushion pressure", eq.p_cushion_pa, f"Pa  ({eq.p_cushion_pa / MMWC_PA:.0f} mmWc)"),
         ("bag pressure", eq.p_bag_pa, f"Pa  ({eq.p_bag_pa / MMWC_PA:.0f} mmWc)"),

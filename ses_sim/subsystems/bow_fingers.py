@@ -36,7 +36,7 @@ class BowFingers(Subsystem):
 
     def stages(self):
         return (
-            Stage(finger_seal, ("p.x_edge", "p.cot_angle", "p.edge_height", "z3", "z5", "wave_bow_seal"),
+            Stage(finger_seal, ("p.x_edge", "p.cot_angle", "p.edge_height", "z3", "z5", "water_bow_seal"),
                   ("gap_bow", "bow_immersion", "x_cushion_fwd")),
             Stage(seal_leakage, ("p.c_d", "p.sealed", "p.width", "gap_bow", "p_cushion", "rho_cushion_outflow"),
                   ("q_leak_bow",)),

@@ -100,24 +100,29 @@ class Cushion(Subsystem):
     def stages(self):
         return (Stage(cushion_air, ("p.x_aft", "p.x_bow_edge", "p.beam", "p.wet_deck", "p.depression", "p.v_min",
                                     "p.p_ambient", "p.rho_air", "p.kappa", "x_cushion_fwd", "z3", "z5",
-                                    "cushion_wave_integral", "wave_bow_seal", "cushion_volume_taken",
+                                    "cushion_wave_integral", "water_bow_seal", "cushion_volume_taken",
                                     "air_mass_cushion"),
                       ("cushion_area", "cushion_x_centroid", "v_cushion", "rho_cushion", "p_cushion",
                        "rho_cushion_outflow", "f_cushion_heave", "f_cushion_pitch")),
                 Stage(outflow_mass, ("rho_cushion_outflow", "q_outflow_cushion"), ("mdot_outflow_cushion",)),
                 Stage(wet_deck_clearance, ("p.wet_deck", "p.depression", "p.x_bow_edge", "p.x_aft", "z3", "z5",
-                                           "wave_bow_seal", "wave_stern_seal"), ("wet_deck_clearance",)))
+                                           "water_bow_seal", "water_stern_seal"), ("wet_deck_clearance",)))
 
     def sums(self):
         # q_outflow_cushion: volume flows from the cushion to the atmosphere (seal gaps,
         # vents), all at the cushion's outflow density
         # cushion_volume_taken: volumes that are not the cushion's air (the stern bag's; the
         # water its pressure pushes down, with cushion.water_response = "strip2d" or "patch3d", negative)
-        return ("mdot_cushion", "q_outflow_cushion", "q_fan_cushion", "mdot_fan_cushion", "cushion_volume_taken")
+        # water_bow_seal, water_stern_seal: the water surface at the cushion's ends, which the seal
+        # gaps and the wet deck see: the incident wave, plus the cushion-generated waves' end
+        # elevations with cushion.seal_water = "cushion_waves"
+        return ("mdot_cushion", "q_outflow_cushion", "q_fan_cushion", "mdot_fan_cushion", "cushion_volume_taken",
+                "water_bow_seal", "water_stern_seal")
 
     def contributions(self):
         return (Contribution("f_cushion_heave", "force_heave"), Contribution("f_cushion_pitch", "force_pitch"),
-                Contribution("mdot_outflow_cushion", "mdot_cushion", -1.0))
+                Contribution("mdot_outflow_cushion", "mdot_cushion", -1.0),
+                Contribution("wave_bow_seal", "water_bow_seal"), Contribution("wave_stern_seal", "water_stern_seal"))
 
     def wave_terms(self):
         c = self.vessel.cushion

@@ -11,9 +11,14 @@ cushion sits lower than the static depression p_c0/(ρg). The cushion's air volu
 by V_w: this subsystem contributes ``−V_w`` to the cushion's summed signal
 ``cushion_volume_taken``.
 
+With ``cushion.seal_water = "cushion_waves"`` (the 2-D strip only) the strip's surface
+elevations at the cushion's two ends are fitted the same way, each with states of its
+own, and added to the water the seal gaps and the wet deck see there (the cushion's
+summed signals ``water_bow_seal`` and ``water_stern_seal``).
+
 One state per fitted pole (conjugate pairs as 2×2 blocks), one stage per state, each
-reading all states as a tuple (the contract's vector of signals), and one stage for the
-volume. At rest every state is zero, so the static equilibrium is unchanged.
+reading its block's states as a tuple (the contract's vector of signals), and one stage
+for each output. At rest every state is zero, so the static equilibrium is unchanged.
 """
 
 from __future__ import annotations
@@ -24,7 +29,8 @@ import functools
 
 from ..errors import ConfigError
 from ..hydro.cushion_patch import patch_volume_transfer
-from ..hydro.cushion_waves import PatchStateSpace, fit_state_space, steady_volume, volume_transfer
+from ..hydro.cushion_waves import (PatchStateSpace, end_elevation_transfer, fit_state_space, steady_volume,
+                                   volume_transfer)
 from ..subsystem import Channel, Contribution, Stage, State, Subsystem, kernel, row_dot
 
 #: Default band of the fit [rad/s]: 1–20 rad/s about the ses35 cushion resonance (~11 rad/s).
@@ -93,6 +99,34 @@ def _fit(model: str, x_aft: float, x_fwd: float, beam: float, speed: float, rho:
     return fit_state_space(omega, v, dc, tolerance=tolerance)
 
 
+def end_fits_for_vessel(vessel, band: tuple[float, float] = DEFAULT_BAND, n_omega: int = N_OMEGA["strip2d"],
+                        tolerance: float = FIT_TOLERANCE) -> dict[str, PatchStateSpace]:
+    """Fitted surface elevations of the 2-D strip at the cushion's ends, per unit pressure [m/Pa].
+
+    Returns ``{"bow_seal": ζ̂(x_fwd)/p̂, "stern_seal": ζ̂(x_aft)/p̂}``, each imposing its
+    ω = 0 value. Raises :class:`ConfigError` when either cannot be fitted within
+    ``tolerance``.
+    """
+    c, env = vessel.cushion, vessel.environment
+    fits = _end_fits(c.x_aft_m, c.x_fwd_m, vessel.speed_m_s, env.rho_water_kg_m3, env.g_m_s2, band, n_omega,
+                     tolerance)
+    for end, fit in fits.items():
+        if fit.max_rel_error > tolerance:
+            raise ConfigError(f"cushion.seal_water: the 2-D strip's elevation at the {end.replace('_', ' ')} "
+                              f"cannot be fitted within {100 * tolerance:g} % at {vessel.operation.speed_kn:g} kn "
+                              f"({100 * fit.max_rel_error:.1f} % at best): use \"incident\", or a higher speed")
+    return fits
+
+
+@functools.lru_cache(maxsize=32)
+def _end_fits(x_aft: float, x_fwd: float, speed: float, rho: float, g: float, band: tuple[float, float],
+              n_omega: int, tolerance: float) -> dict[str, PatchStateSpace]:
+    omega = np.linspace(band[0], band[1], n_omega)
+    ends = end_elevation_transfer(np.concatenate([[0.0], omega]), speed, x_aft, x_fwd, rho=rho, g=g)
+    return {end: fit_state_space(omega, zeta[1:], float(zeta[0].real), tolerance=tolerance, max_order=30)
+            for end, zeta in zip(("bow_seal", "stern_seal"), ends)}
+
+
 class CushionWaves(Subsystem):
     """The water volume the cushion pressure oscillations displace.
 
@@ -105,39 +139,64 @@ class CushionWaves(Subsystem):
         ``cushion.water_response``.
     volume_sum : str
         The summed signal of volume taken from the cushion [m³] to which −V_w is added.
+    end_fits : dict of str to PatchStateSpace, optional
+        Fitted end elevations [m/Pa] by end (``"bow_seal"``, ``"stern_seal"``), added to
+        the cushion's ``water_<end>``; by default :func:`end_fits_for_vessel` with
+        ``cushion.seal_water = "cushion_waves"``, else none.
     """
 
     name = "cushion_waves"
 
     def __init__(self, vessel, fit: PatchStateSpace | None = None,
-                 volume_sum: str = "cushion_volume_taken") -> None:
+                 volume_sum: str = "cushion_volume_taken",
+                 end_fits: dict[str, PatchStateSpace] | None = None) -> None:
         super().__init__(vessel)
         self.fit = fit if fit is not None else fit_for_vessel(vessel, vessel.cushion.water_response)
         self.volume_sum = volume_sum
-        self._names = tuple(f"cushion_wave_x{k}" for k in range(self.fit.order))
+        if end_fits is None:
+            end_fits = end_fits_for_vessel(vessel) if vessel.cushion.seal_water == "cushion_waves" else {}
+        # (parameter suffix, state prefix, fit, output scale, output signal) of each fitted response
+        self._blocks = [("", "cushion_wave_x", self.fit, vessel.cushion.beam_m, "v_cushion_waves")] + [
+            (f"_{end}", f"cushion_wave_{end.split('_')[0]}_x", f, 1.0, f"cushion_wave_{end}")
+            for end, f in end_fits.items()]
+        self.end_fits = dict(end_fits)
+
+    def _names(self, prefix: str, fit: PatchStateSpace) -> tuple[str, ...]:
+        return tuple(f"{prefix}{k}" for k in range(fit.order))
 
     def states(self):
-        return tuple(State(n, "1", "state of the fitted cushion-wave response (internal scale)", f"d_{n}")
-                     for n in self._names)
+        return tuple(State(n, "1", "state of a fitted cushion-wave response (internal scale)", f"d_{n}")
+                     for _, prefix, fit, _, _ in self._blocks for n in self._names(prefix, fit))
 
     def parameters(self):
-        beam = self.vessel.cushion.beam_m
-        return {"ab": np.concatenate([self.fit.a.ravel(), self.fit.b]), "c": beam * self.fit.c,
-                "rows": np.arange(self.fit.order, dtype=float),
-                # the pressure about which the states oscillate: the equilibrium's
-                "p_ref": 0.0}
+        out = {}
+        for suffix, _, fit, scale, _ in self._blocks:
+            out[f"ab{suffix}"] = np.concatenate([fit.a.ravel(), fit.b])
+            out[f"c{suffix}"] = scale * fit.c
+        out["rows"] = np.arange(max(fit.order for _, _, fit, _, _ in self._blocks), dtype=float)
+        # the pressure about which the states oscillate: the equilibrium's
+        out["p_ref"] = 0.0
+        return out
 
     def stages(self):
-        rate = tuple(Stage(state_rate, ("P@ab", f"p.rows[{k}]", self._names, "p_cushion", "p.p_ref"),
-                           (f"d_{n}",)) for k, n in enumerate(self._names))
-        return (Stage(row_dot, ("P@c", self._names), ("v_cushion_waves",)),) + rate
+        stages = []
+        for suffix, prefix, fit, _, signal in self._blocks:
+            names = self._names(prefix, fit)
+            stages.append(Stage(row_dot, (f"P@c{suffix}", names), (signal,)))
+            stages += [Stage(state_rate, (f"P@ab{suffix}", f"p.rows[{k}]", names, "p_cushion", "p.p_ref"),
+                             (f"d_{n}",)) for k, n in enumerate(names)]
+        return tuple(stages)
 
     def contributions(self):
-        return (Contribution("v_cushion_waves", self.volume_sum, -1.0),)
+        return (Contribution("v_cushion_waves", self.volume_sum, -1.0),) + tuple(
+            Contribution(f"cushion_wave_{end}", f"water_{end}") for end in self.end_fits)
 
     def channels(self):
         return (Channel("v_cushion_waves", "m^3", "water pushed down under the cushion by its pressure "
-                        "oscillations (fitted response, cushion.water_response)", "air"),)
+                        "oscillations (fitted response, cushion.water_response)", "air"),) + tuple(
+            Channel(f"cushion_wave_{end}", "m", f"cushion-generated wave elevation at the {end.replace('_', ' ')} "
+                    "edge, added to the incident wave there (cushion.seal_water)", "waves")
+            for end in self.end_fits)
 
     def equilibrium_parameters(self, trial):
         return {"p_ref": trial.unknowns["p_cushion_eq"]}

@@ -40,7 +40,7 @@ class SternBag(Subsystem):
         return (
             Stage(simple_bag_volumes, ("p.bag_volume", "p.cushion_volume_taken"), ("v_bag", "bag_cushion_volume")),
             Stage(simple_bag_contact, ("p.x_edge", "p.width", "p.cot_slope", "p.max_contact", "p.edge_height",
-                                       "z3", "z5", "wave_stern_seal", "p_bag"),
+                                       "z3", "z5", "water_stern_seal", "p_bag"),
                   ("gap_stern", "bag_contact_length", "f_seal_heave", "f_seal_pitch")),
             Stage(seal_leakage, ("p.c_d", "p.sealed", "p.width", "gap_stern", "p_cushion", "rho_cushion_outflow"),
                   ("q_leak_stern",)),
