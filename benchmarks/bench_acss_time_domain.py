@@ -8,12 +8,14 @@ and those times three across) of the one-cushion barge of Pinkster et al. (1998)
 
 1. the cost of an RK4 step with the coupled radiation memory (direct convolution over
    a 10 s kernel), without it (a zero-lag kernel: the rest of the right-hand side), and
-   a dense LTI RK4 step ``ẏ = A y + B u`` of the same state count, all timed alternately
-   in this process (``bench_run.py``'s LTI steppers);
+   a dense LTI RK4 step ``ẏ = A y + B u`` of the same state count, and the step with the
+   memory as the states of the common-pole fit of the memory matrix
+   (``memory="state-space"``, ``ses_sim.hydro.matrix_fit``), all timed alternately in this
+   process (``bench_run.py``'s LTI steppers);
 2. the real-time factor of a 60 s run in a regular head wave, the setup (kernels,
    layout) apart from the integration;
 3. the heave, pitch and roll natural frequencies from free decays (convergence in the
-   number of modes, in the time domain).
+   number of modes, in the time domain), with the convolution and with the state space.
 
 Writes ``benchmarks/results/bench_acss_time_domain.{json,md}``.
 """
@@ -37,6 +39,14 @@ PANEL = 0.125
 DT = 0.01
 #: number of lid modes -> cosine orders (n_x, n_y)
 MODES = {1: (0, 0), 5: (4, 0), 15: (4, 2)}
+#: the state-space fit's B and A tolerances per set: the defaults where they are reached (1 mode), else
+#: what is (5 and 15 modes: the lid modes' damping peaks at the top of the BEM range, docs/model.md)
+FIT_TOLERANCES = {1: (0.06, 0.10), 5: (0.2, 0.2), 15: (0.2, 0.2)}
+
+
+def state_space_model(data, n_modes: int):
+    tol, tol_a = FIT_TOLERANCES[n_modes]
+    return acss_model(data, DT, memory="state-space", fit_tolerance=tol, fit_added_mass_tolerance=tol_a)
 
 
 def step_costs(n_modes: int, n_steps: int, repeats: int) -> dict:
@@ -52,6 +62,12 @@ def step_costs(n_modes: int, n_steps: int, repeats: int) -> dict:
     y0 = model.rest_state()
     y0[layout.state("heave")] = 1e-3
     no_memory = np.zeros((1, n_dof, n_dof))
+    t0 = time.perf_counter()
+    ss_model = state_space_model(data, n_modes)
+    ss_setup = time.perf_counter() - t0
+    fit = ss_model.realization
+    ss_code = ss_model.code
+    ss_y0 = np.concatenate([y0, np.zeros(ss_model.n_memory_states)])
 
     def run(kernel):
         velocity = np.zeros((n_steps + 1, n_dof))
@@ -60,11 +76,18 @@ def step_costs(n_modes: int, n_steps: int, repeats: int) -> dict:
                                             model.params, n_steps, log, True)
         assert status == 0
 
+    def run_ss():
+        velocity = np.zeros((n_steps + 1, n_dof))
+        log = np.empty((n_steps + 1, layout.n_out))
+        status, _, _ = ss_code.integrate_steps(ss_y0.copy(), 0, n_steps, DT, waves, ss_model.kernel_half, velocity,
+                                               ss_model.radiation_ss, ss_model.params, n_steps, log, True)
+        assert status == 0
+
     A, B = bench_run.stable_lti(n_state, waves.shape[1])
     lti = bench_run._lti_steppers()["columns"]
     At, Bt = np.ascontiguousarray(A.T), np.ascontiguousarray(B.T)
     lti(np.zeros(n_state), 0, 2, DT, At, Bt, waves)
-    fns = {"memory": lambda: run(model.kernel_half), "no_memory": lambda: run(no_memory),
+    fns = {"memory": lambda: run(model.kernel_half), "no_memory": lambda: run(no_memory), "state_space": run_ss,
            "lti": lambda: lti(np.full(n_state, 1e-3), 0, n_steps, DT, At, Bt, waves)}
     best = best_times_interleaved(fns, repeats)
     us = {k: 1e6 * v / n_steps for k, v in best.items()}
@@ -72,6 +95,11 @@ def step_costs(n_modes: int, n_steps: int, repeats: int) -> dict:
             "setup_s": setup, "step_us": us["memory"], "step_no_memory_us": us["no_memory"],
             "lti_us": us["lti"], "ratio_lti": us["memory"] / us["lti"],
             "ratio_lti_no_memory": us["no_memory"] / us["lti"],
+            "step_state_space_us": us["state_space"], "ratio_convolution_state_space": us["memory"] / us["state_space"],
+            "ratio_state_space_no_memory": us["state_space"] / us["no_memory"],
+            "fit_order": fit.order, "fit_states": fit.n_states, "fit_setup_s": ss_setup,
+            "fit_damping_error": float(fit.damping_error.max()), "fit_added_mass_error": float(fit.added_mass_error.max()),
+            "fit_tolerances": FIT_TOLERANCES[n_modes], "fit_passivity_ratio": fit.passivity_ratio,
             "ogilvie_added_mass": model.ogilvie.attrs["max_added_mass_error"]}
 
 
@@ -79,11 +107,12 @@ def decays(n_modes: int) -> dict:
     """Heave, pitch and roll natural frequencies from free decays with this many lid modes (time domain)."""
     n_x, n_y = MODES[n_modes]
     data = cm.solve_cushion_modes(cm.AcssBarge.pinkster_1998(1), OMEGA, PANEL, cache=True, n_x=n_x, n_y=n_y)
-    model = acss_model(data, DT)
+    models = {"": acss_model(data, DT), "ss_": state_space_model(data, n_modes)}
     out = {"n_modes": n_modes}
-    for dof, state, value in (("Heave", "heave", 0.005), ("Pitch", "pitch", 0.005), ("Roll", "roll", 0.01)):
-        run = simulate_acss(model, 20.0, initial=static_deflection(data, dof, value))
-        out[dof] = decay_fit(run.traces.time.values, run.traces[state].values)[0]
+    for prefix, model in models.items():
+        for dof, state, value in (("Heave", "heave", 0.005), ("Pitch", "pitch", 0.005), ("Roll", "roll", 0.01)):
+            run = simulate_acss(model, 20.0, initial=static_deflection(data, dof, value))
+            out[prefix + dof] = decay_fit(run.traces.time.values, run.traces[state].values)[0]
     return out
 
 
@@ -115,13 +144,24 @@ def report(res: dict) -> str:
         lines.append(f"| {c['n_modes']} | {c['n_dof']} | {c['n_states']} | {c['step_us']:.1f} | "
                      f"{c['step_no_memory_us']:.2f} | {c['lti_us']:.2f} | ×{c['ratio_lti']:.1f} | "
                      f"×{c['ratio_lti_no_memory']:.2f} | {c['ogilvie_added_mass']:.3f} |")
+    lines += ["", "With the memory as the states of the common-pole fit of the memory matrix (`memory=\"state-space\"`, "
+              "`ses_sim.hydro.matrix_fit`; B and A errors the worst entry's over its pair scale), timed in the same "
+              "interleaved repeats:", "",
+              "| lid modes | poles | memory states | fit B error | fit A error | tolerances (B, A) | "
+              "Hermitian min/max | fit [s] | state-space step [µs] | convolution / state space | "
+              "state space / without memory |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c in res["steps"]:
+        lines.append(f"| {c['n_modes']} | {c['fit_order']} | {c['fit_states']} | {c['fit_damping_error']:.3f} | "
+                     f"{c['fit_added_mass_error']:.3f} | {c['fit_tolerances'][0]:g}, {c['fit_tolerances'][1]:g} | "
+                     f"{c['fit_passivity_ratio']:+.3f} | {c['fit_setup_s']:.2f} | {c['step_state_space_us']:.2f} | "
+                     f"×{c['ratio_convolution_state_space']:.1f} | ×{c['ratio_state_space_no_memory']:.2f} |")
     ratios = [c["ratio_lti_no_memory"] for c in res["steps"]]
     lines += ["", "The convolution's cost grows as the kernel lags times the square of the DOFs. Without it the "
               f"step costs ×{min(ratios):.1f}-{max(ratios):.1f} a dense LTI step of the same state count; most of "
               "that is the check of the gaps under the walls, one row of the gap matrix (every DOF) per lid "
               "panel along a wall at every stage. A state-space fit of the coupled memory (as the ship's "
-              "radiation has) would remove most of the rest, but the pair fits of the lid modes did not reach "
-              "the fit tolerance on this mesh (docs/model.md, Cushion modes).",
+              "radiation has) removes most of the rest: the pair fits of the lid modes did not reach "
+              "the fit tolerance on this mesh, the common-pole matrix fit above reaches its default tolerances (B 0.06, A 0.10) with 1 mode and 0.2 with 5 and 15 (the Hermitian part then far from passive), its decays within 0.4 % of the convolution in every set (docs/model.md, Cushion modes).",
               "", "Free-decay natural frequencies [rad/s] against the number of lid modes (Table I: heave 5.00, "
               "pitch 4.33, roll 2.96), and against the 15-mode set:", "",
               "| lid modes | heave | pitch | roll |", "|---|---|---|---|"]
@@ -129,6 +169,11 @@ def report(res: dict) -> str:
     for c in res["decays"]:
         lines.append(f"| {c['n_modes']} | " + " | ".join(
             f"{c[d]:.3f} ({100 * (c[d] / last[d] - 1):+.1f} %)" for d in ("Heave", "Pitch", "Roll")) + " |")
+    lines += ["", "The same decays with the state-space memory, against the convolution's of the same set:", "",
+              "| lid modes | heave | pitch | roll |", "|---|---|---|---|"]
+    for c in res["decays"]:
+        lines.append(f"| {c['n_modes']} | " + " | ".join(
+            f"{c['ss_' + d]:.3f} ({100 * (c['ss_' + d] / c[d] - 1):+.2f} %)" for d in ("Heave", "Pitch", "Roll")) + " |")
     lines += ["", "| lid modes | setup [s] | 60 s regular wave [s] | real-time factor |", "|---|---|---|---|"]
     for c in res["real_time"]:
         lines.append(f"| {c['n_modes']} | {c['setup_s']:.2f} | {c['run_s']:.2f} | ×{c['real_time_factor']:.0f} |")
