@@ -5,7 +5,8 @@
 1. ``ses35`` at 50 kn, the linear model (``ses_sim.analysis.linear``) with
    ``cushion.water_response = "incident"``, ``"strip2d"`` (the 2-D pressure-strip
    response of the water under the cushion, the deep-wall limit) and ``"patch3d"`` (the
-   3-D free patch, no walls), both by ``ses_sim.subsystems.cushion_waves``: heave, pitch,
+   3-D free patch, no walls), both by ``ses_sim.subsystems.cushion_waves``, and the strip
+   with its end elevations also at the seals (``cushion.seal_water = "cushion_waves"``): heave, pitch,
    cushion pressure and bow acceleration RAOs over encounter frequency, their peaks
    (over the whole range and near the cushion mode, 6-10.5 rad/s) and largest
    differences, and the cushion mode (``natural_modes``); a figure in the manner of
@@ -43,9 +44,13 @@ def _complex(ds, name):
     return ds[name].sel(complex="re").values + 1j * ds[name].sel(complex="im").values
 
 
-MODELS = ("incident", "strip2d", "patch3d")
+MODELS = ("incident", "strip2d", "patch3d", "strip2d_seals")
+#: each model's config entries
+OVERRIDES = {"incident": {}, "strip2d": {"cushion.water_response": "strip2d"},
+             "patch3d": {"cushion.water_response": "patch3d"},
+             "strip2d_seals": {"cushion.water_response": "strip2d", "cushion.seal_water": "cushion_waves"}}
 LABELS = {"incident": "without the water's response", "strip2d": "2-D strip (deep walls)",
-          "patch3d": "3-D free patch (no walls)"}
+          "patch3d": "3-D free patch (no walls)", "strip2d_seals": "2-D strip, also at the seals"}
 #: the band of the cushion mode's peaks [rad/s]
 MODE_BAND = (6.0, 10.5)
 
@@ -81,14 +86,14 @@ def figure(res: dict, path) -> None:
     w = np.array(res["omega_e"])
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
     for ax, (ch, label) in zip(axes.ravel(), CHANNELS.items()):
-        for k, style in zip(MODELS, ("-", "--", "-.")):
+        for k, style in zip(MODELS, ("-", "--", "-.", ":")):
             ax.plot(w, res["curves"][k][ch], style, label=LABELS[k])
         ax.set(ylabel=label)
         ax.grid(alpha=0.3)
     for ax in axes[1]:
         ax.set(xlabel="encounter frequency ω_e [rad/s]")
     axes[0, 0].legend()
-    fig.suptitle("ses35 at 50 kn, linear model: the water's response to the cushion pressure, three models")
+    fig.suptitle("ses35 at 50 kn, linear model: the water's response to the cushion pressure, four models")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -97,12 +102,19 @@ def figure(res: dict, path) -> None:
 def setup_cost(vessels: dict) -> dict:
     """Wall time of each fit from nothing (transfer function on the fit grid, vector fit), and its order and error."""
     out = {}
-    for k in MODELS[1:]:
+    for k in ("strip2d", "patch3d"):
         cushion_waves._fit.cache_clear()
         t0 = time.perf_counter()
         fit = cushion_waves.fit_for_vessel(vessels[k], k)
         out[k] = {"wall_s": time.perf_counter() - t0, "order": fit.order, "max_rel_error": fit.max_rel_error,
                   "n_omega": cushion_waves.N_OMEGA[k]}
+    # the seals' share: the two end elevations' fits (the volume's is the strip's)
+    cushion_waves._end_fits.cache_clear()
+    t0 = time.perf_counter()
+    fits = cushion_waves.end_fits_for_vessel(vessels["strip2d_seals"])
+    out["strip2d_seals"] = {"wall_s": time.perf_counter() - t0, "order": sum(f.order for f in fits.values()),
+                            "max_rel_error": max(f.max_rel_error for f in fits.values()),
+                            "n_omega": cushion_waves.N_OMEGA["strip2d"]}
     return out
 
 
@@ -122,28 +134,30 @@ def report(res: dict) -> str:
     lines += machine_lines(res, "minimum of interleaved repeats")
     lines += ["Linear model over ω_e = 0.5-16 rad/s (the hull's coefficients continued above the BEM data), "
               "`cushion.water_response` `incident`, `strip2d` (the 2-D strip: the limit of infinitely deep side "
-              "walls) and `patch3d` (the 3-D free patch, 8 m × 28 m, no walls). The time loop gives the linear "
-              "model's within 1 % with either (tests/test_cushion_water_response.py). Peak [at ω_e rad/s], over "
+              "walls), `patch3d` (the 3-D free patch, 8 m × 28 m, no walls), and `strip2d_seals` (the strip, "
+              "with its end elevations also in the seal gaps and the wet-deck clearance: `cushion.seal_water = "
+              "\"cushion_waves\"`). The time loop gives the linear model's within 1 % with each "
+              "(tests/test_cushion_water_response.py, tests/test_cushion_wave_seals.py). Peak [at ω_e rad/s], over "
               f"the whole range and near the cushion mode ({MODE_BAND[0]:g}-{MODE_BAND[1]:g} rad/s):", "",
-              "| channel | incident | strip2d | patch3d | incident, mode band | strip2d, mode band "
-              "| patch3d, mode band |",
-              "|---|---|---|---|---|---|---|"]
+              "| channel | " + " | ".join(MODELS) + " | " + " | ".join(f"{k}, mode band" for k in MODELS) + " |",
+              "|---|" + "---|" * (2 * len(MODELS))]
     for ch, s in res["raos"]["summary"].items():
         whole = " | ".join(f"{s[k]['peak']:.4g} [{s[k]['at']:.2f}]" for k in MODELS)
         band = " | ".join(f"{s[k]['peak_mode_band']:.4g} [{s[k]['at_mode_band']:.2f}]" for k in MODELS)
         lines.append(f"| {ch} | {whole} | {band} |")
     lines += ["", "Largest difference from `incident` / its peak [at ω_e]: " + "; ".join(
-        f"{ch} {s['strip2d']['max_difference_of_peak']:.3f} [{s['strip2d']['at_max_difference']:.2f}] (strip2d), "
-        f"{s['patch3d']['max_difference_of_peak']:.3f} [{s['patch3d']['at_max_difference']:.2f}] (patch3d)"
+        f"{ch} " + ", ".join(f"{s[k]['max_difference_of_peak']:.3f} [{s[k]['at_max_difference']:.2f}] ({k})"
+                             for k in MODELS[1:])
         for ch, s in res["raos"]["summary"].items()) + "."]
     m = res["raos"]["cushion_mode"]
     lines += ["", "Cushion mode (natural_modes, the coupled eigenvalue): " + "; ".join(
         f"{k} {m[k]['omega_rad_s']:.3f} rad/s, ζ {m[k]['zeta']:.3f}" for k in MODELS) + ".", "",
-              "![RAOs, three models](bench_cushion_waves.png)", ""]
+              "![RAOs, four models](bench_cushion_waves.png)", ""]
     su = res["setup"]
     lines += ["Setup (the fit from nothing, once per process and speed, then cached): " + "; ".join(
         f"{k} {su[k]['wall_s']:.2f} s ({su[k]['n_omega']} frequencies, order {su[k]['order']}, "
-        f"{100 * su[k]['max_rel_error']:.2f} %)" for k in MODELS[1:]) + ".", ""]
+        f"{100 * su[k]['max_rel_error']:.2f} %)" for k in MODELS[1:])
+              + " (strip2d_seals: its two end elevations' fits, beside the strip's own).", ""]
     c = res["cost"]
     lines += [f"Run cost: a {c['duration_s']:g} s JONSWAP run (Hs 0.5 m, Tp 6 s) end to end takes "
               + ", ".join(f"×{c['ratio'][k]:.2f} with {k} ({c['wall_s'][k]:.2f} s)" for k in MODELS[1:])
@@ -158,7 +172,11 @@ def main() -> None:
     args = parser.parse_args()
     t0 = time.perf_counter()
     base = load_vessel("ses35")
-    vessels = {k: with_value(base, "cushion.water_response", k, "bench") for k in MODELS}
+    vessels = {}
+    for k in MODELS:
+        vessels[k] = base
+        for key, value in OVERRIDES[k].items():
+            vessels[k] = with_value(vessels[k], key, value, "bench")
     res = {"machine": machine_info(), "versions": versions(), "quick": args.quick}
     res["setup"] = setup_cost(vessels)
     res["raos"] = raos(vessels, np.linspace(0.5, 16.0, 311))
