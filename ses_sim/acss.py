@@ -23,7 +23,7 @@ import math
 import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 import scipy.linalg
@@ -34,6 +34,7 @@ import xarray as xr
 from .acss_config import AcssVessel, acss_from_toml
 from .analysis.linear import frequency_response, linearise, memory_impedance
 from .assembly import Layout, compile_layout
+from .chunks import DEFAULT_CHUNK_S, chunk_steps, integrate_in_chunks
 from .errors import ConfigError, HydroDataError
 from .hull import excitation_at
 from .hydro.acss_barge import HEAD_SEAS, barge_of, total_stiffness, without_modes
@@ -183,8 +184,9 @@ def head_sea_excitation(data: xr.Dataset, sea: WaveComponents) -> np.ndarray:
 
 def simulate_acss(model: AcssModel, duration_s: float, *, sea: WaveComponents | None = None,
                   initial: Mapping[str, float] | None = None, ramp_s: float = 0.0,
-                  log_every: int = 1) -> AcssRun:
-    """Integrate the barge over ``duration_s`` at the model's time step.
+                  log_every: int = 1, on_block: Callable[[np.ndarray, np.ndarray], None] | None = None,
+                  chunk_s: float = DEFAULT_CHUNK_S) -> AcssRun:
+    """Integrate the barge over ``duration_s`` at the model's time step, in chunks of ``chunk_s``.
 
     Parameters
     ----------
@@ -200,20 +202,38 @@ def simulate_acss(model: AcssModel, duration_s: float, *, sea: WaveComponents | 
         Wave ramp [s].
     log_every : int
         Keep every ``log_every``-th step.
+    on_block : callable, optional
+        Called with ``(time [s], rows)`` of each chunk's kept steps as the run goes
+        (:func:`run_acss` writes its log so).
+    chunk_s : float
+        Simulated time per chunk [s]: the wave table and the velocity history are held
+        for one chunk (and the kernel window) at a time.
     """
     layout, dt = model.layout, model.dt_s
     sea = calm() if sea is None else sea
     n_steps = int(round(duration_s / dt))
     y = np.concatenate([model.initial_state(initial), np.zeros(model.n_memory_states)])
     excitation = head_sea_excitation(model.data, sea) if sea.n_components else None
-    waves = wave_table(sea, 0.0, dt, n_steps, layout.wave_terms, excitation, ramp_s).columns
-    velocity = np.zeros((n_steps + 1, layout.n_dof))
-    log = np.empty((n_steps // log_every + 1, layout.n_out))
-    status, steps, logged = model.code.integrate_steps(y, 0, n_steps, dt, waves, model.kernel_half, velocity,
-                                                 model.radiation_ss, model.params, log_every, log, True)
-    time = np.arange(logged) * (log_every * dt)
-    traces = xr.Dataset({ch.name: ("time", log[:logged, k], {"units": ch.units, "long_name": ch.description})
-                         for k, ch in enumerate(layout.channels)}, coords={"time": time})
+    coefficients = column_coefficients(sea, layout.wave_terms, excitation)
+
+    def waves(first: int, n: int) -> np.ndarray:
+        return wave_table(sea, 0.0, dt, n, layout.wave_terms, excitation, ramp_s, first_step=first,
+                          coefficients=coefficients).columns
+
+    times, blocks, steps, status = [], [], 0, STATUS_OK
+    for chunk in integrate_in_chunks(model.code.integrate_steps, y, n_steps, dt, log_every,
+                                     chunk_steps(chunk_s, duration_s, dt, log_every, n_steps), layout.n_out,
+                                     model.kernel_half, model.radiation_ss, model.params, waves):
+        times.append(chunk.time_s)
+        blocks.append(chunk.rows)
+        steps += chunk.steps
+        status = chunk.status
+        if on_block is not None and chunk.rows.size:
+            on_block(chunk.time_s, chunk.rows)
+    log = np.concatenate(blocks) if blocks else np.empty((0, layout.n_out))
+    traces = xr.Dataset({ch.name: ("time", log[:, k], {"units": ch.units, "long_name": ch.description})
+                         for k, ch in enumerate(layout.channels)},
+                        coords={"time": np.concatenate(times) if times else np.empty(0)})
     traces["time"].attrs["units"] = "s"
     if status == STATUS_OK:
         return AcssRun(traces, "completed", "completed")
@@ -419,20 +439,25 @@ def run_acss(vessel: AcssVessel, sea: WaveComponents, duration_s: float, dt_s: f
     log_every = max(1, round(1.0 / (log_rate_hz * dt_s)))
     model = cached_acss_model(vessel, data, sha256, dt_s)
     check_acss_start(model, model.initial_state(initial))
-    run = simulate_acss(model, duration_s, sea=sea, initial=initial, ramp_s=ramp_s, log_every=log_every)
-    if log_path is not None:
-        write_acss_log(log_path, model, run, metadata={
-            "vessel": {"name": vessel.name, "kind": "acss", "toml": acss_resolved_toml(vessel),
-                       "source_toml": vessel.source_text or "", "source_path": vessel.source_path or ""},
-            "sea": sea_record(sea, 0.0),
-            "run": {"duration_s": repr(duration_s), "dt_s": repr(dt_s), "ramp_s": repr(ramp_s),
-                    "log_rate_hz": repr(1.0 / (log_every * dt_s)), "initial": json.dumps(dict(initial or {}))},
-            "hydro": {"source": str(vessel.hydro_path()), "sha256": sha256, "dofs": json.dumps(list(model.dofs)),
-                      "kernel_lags": str(model.kernel_half.shape[0]),
-                      "ogilvie_added_mass_error": repr(model.ogilvie.attrs["max_added_mass_error"])},
-            "status": {"status": run.status, "message": run.message},
-            "versions": package_versions(),
-        })
+    if log_path is None:
+        return simulate_acss(model, duration_s, sea=sea, initial=initial, ramp_s=ramp_s, log_every=log_every)
+    # the log is written as the run goes: a run that fails half-way leaves what it made
+    # (as a ship's: under a partial name, an older log at the path kept as it was)
+    log = AcssLogWriter(log_path, model, metadata={
+        "vessel": {"name": vessel.name, "kind": "acss", "toml": acss_resolved_toml(vessel),
+                   "source_toml": vessel.source_text or "", "source_path": vessel.source_path or ""},
+        "sea": sea_record(sea, 0.0),
+        "run": {"duration_s": repr(duration_s), "dt_s": repr(dt_s), "ramp_s": repr(ramp_s),
+                "log_rate_hz": repr(1.0 / (log_every * dt_s)), "initial": json.dumps(dict(initial or {}))},
+        "hydro": {"source": str(vessel.hydro_path()), "sha256": sha256, "dofs": json.dumps(list(model.dofs)),
+                  "kernel_lags": str(model.kernel_half.shape[0]),
+                  "ogilvie_added_mass_error": repr(model.ogilvie.attrs["max_added_mass_error"])},
+        "versions": package_versions(),
+    })
+    with log:
+        run = simulate_acss(model, duration_s, sea=sea, initial=initial, ramp_s=ramp_s, log_every=log_every,
+                            on_block=log.write_block)
+        log.add_metadata("status", {"status": run.status, "message": run.message})
     return run
 
 
@@ -495,17 +520,31 @@ def acss_case_from_log(path: str | Path) -> AcssCase:
         raise ConfigError(f"--from {path}: the log has no complete run record ({err})") from None
 
 
-def write_acss_log(path: str | Path, model: AcssModel, run: AcssRun, metadata: dict[str, dict[str, str]]) -> None:
-    """The run's channels as an MCAP log, one group per plot panel (:class:`ses_sim.mcap_log.LogWriter`)."""
-    groups: dict[str, tuple[list[str], list[str]]] = {}
-    for ch in model.layout.channels:
-        names, units = groups.setdefault(ch.panel, ([], []))
-        names.append(ch.name)
-        units.append(ch.units)
-    tr = run.traces
-    with LogWriter(path, groups, metadata=metadata) as log:
-        for group, (names, _) in groups.items():
-            log.write(group, tr.time.values, np.stack([tr[n].values for n in names], axis=1))
+class AcssLogWriter(LogWriter):
+    """A barge run's MCAP log: its channels in one group per plot panel, written block by block.
+
+    Parameters
+    ----------
+    path : output file (written under a partial name and renamed when it closes,
+        :class:`ses_sim.mcap_log.LogWriter`).
+    model : the barge's model: its layout's channels, in output-row order.
+    metadata : the run's records (``vessel``, ``sea``, ``run``, ...).
+    """
+
+    def __init__(self, path: str | Path, model: AcssModel, metadata: dict[str, dict[str, str]]) -> None:
+        groups: dict[str, tuple[list[str], list[str]]] = {}
+        self._columns: dict[str, list[int]] = {}
+        for k, ch in enumerate(model.layout.channels):
+            names, units = groups.setdefault(ch.panel, ([], []))
+            names.append(ch.name)
+            units.append(ch.units)
+            self._columns.setdefault(ch.panel, []).append(k)
+        super().__init__(path, groups, metadata=metadata)
+
+    def write_block(self, time_s: np.ndarray, rows: np.ndarray) -> None:
+        """Append output rows ``(n, n_out)`` at times ``time_s`` [s] to every group."""
+        for group, columns in self._columns.items():
+            self.write(group, time_s, rows[:, columns])
 
 
 def acss_summary(vessel: AcssVessel, run: AcssRun, after_s: float = 0.0) -> str:

@@ -1,7 +1,7 @@
 """Rerun replay of an air-cushion supported barge: the walls, the water inside and out, the channels.
 
 The barge's counterpart of :mod:`ses_sim.replay`: a run log of ``ses-sim run acss-barge``
-(:func:`ses_sim.acss.run_acss`, :func:`ses_sim.acss.write_acss_log`) becomes a Rerun
+(:func:`ses_sim.acss.run_acss`, :class:`ses_sim.acss.AcssLogWriter`) becomes a Rerun
 recording, opened in the viewer (:func:`acss_replay`), saved as an ``.rrd``
 (:func:`acss_replay_to_rrd`) or served. The log of a ship is refused in one line.
 
@@ -35,7 +35,7 @@ Recording layout (timeline ``sim_time``, a duration [s] from the run start):
 * ``plots/<panel>/<channel>`` — ``Scalars`` of every channel, named ``"<channel>
   [<unit>]"`` (with the sign of roll and pitch). The panel is the log's own: the
   channel's ``attrs["subsystem"]`` if the log has one, else its MCAP group
-  (:func:`ses_sim.acss.write_acss_log` writes one group per panel), else ``other``.
+  (:class:`ses_sim.acss.AcssLogWriter` writes one group per panel), else ``other``.
 
 Per-sample data go with ``send_columns``. The 3-D scene is sent at the log rate up
 to ``max_scene_frames`` frames, and at every n-th sample beyond; the plots always

@@ -26,11 +26,12 @@ from .config import Vessel, resolved_toml, vessel_from_toml, vessel_toml_text
 from .equilibrium import Equilibrium, equilibrium_of, static_stiffness
 from .errors import ConfigError
 from .hull import HullHydrodynamics, attach_hydrodynamics, load_hull_hydrodynamics, read_hull_data
-from .integrator import STATUS_FIRST_LIMIT, STATUS_NOT_FINITE, STATUS_OK, VelocityHistory
+from .chunks import DEFAULT_CHUNK_S, chunk_steps, integrate_in_chunks
+from .integrator import STATUS_FIRST_LIMIT, STATUS_NOT_FINITE, STATUS_OK
 from .log_channels import RunLogWriter, SealGeometry
 from .mcap_log import read_metadata
 from .summary import RunningStatistics
-from .waves import (CHUNK_STEP_MULTIPLE, WaveComponents, column_coefficients, default_frequency_range,
+from .waves import (WaveComponents, column_coefficients, default_frequency_range,
                     encounter_frequency, energy_share_below, irregular, sea_from_record, sea_record, wave_table)
 
 
@@ -72,7 +73,7 @@ class RunOptions:
     initial_pitch_rad: float = 0.0
     radiation_memory: bool = True
     progress: bool = True
-    chunk_s: float = 10.0
+    chunk_s: float = DEFAULT_CHUNK_S
     keep_traces: bool = True
 
     def steps(self) -> tuple[int, int]:
@@ -215,13 +216,8 @@ def simulate(
     integrate_steps = model.code.integrate_steps
     integrate_steps(y.copy(), 0, 0, dt, np.zeros((1, max(len(layout.wave_terms), 1))), kernel_half,
                     np.zeros((1, layout.n_dof)), radiation_ss, model.params, 1, np.empty((1, layout.n_out)), False)
-    # the wave table is made chunk by chunk as the integration goes (memory bounded by
-    # the chunk); chunks start on the table's re-evaluation rows and on log samples
-    multiple = math.lcm(log_every, CHUNK_STEP_MULTIPLE)
-    chunk_steps = min(max(1, round(min(options.chunk_s, options.duration_s) / dt / multiple)),
-                      -(-n_steps // multiple)) * multiple
-    chunk_rows = np.empty((chunk_steps // log_every + 1, layout.n_out))
-    velocity = VelocityHistory(layout.n_dof, (kernel_half.shape[0] - 1) // 2, chunk_steps, log_every)
+    # the wave table is made chunk by chunk as the integration goes (memory bounded by the chunk)
+    steps_per_chunk = chunk_steps(options.chunk_s, options.duration_s, dt, log_every, n_steps)
     # the table's coefficients of each component in each column: the same for every chunk;
     # a run of no more than a quarter of TABLE_CACHE_BYTES keeps its chunks for the next run
     # of the same table (a study's cases that differ only in the craft)
@@ -243,41 +239,32 @@ def simulate(
             log_rate_hz=options.log_rate_hz,
             metadata=run_metadata(vessel, sea, options, equilibrium, hydro, kernel_half, radiation_ss),
         )
-    n_logged = 0
     status = STATUS_OK
     n_done = 0
     stopped = False
     bar = _progress(options, vessel.name)
     try:
-        while n_done < n_steps and status == STATUS_OK:
-            n_last = min(n_done + chunk_steps, n_steps)
-            t_start = _time.perf_counter()
-            waves = _wave_chunk(table_key, sea, speed, dt, n_done, n_last - n_done, layout.wave_terms, excitation,
-                                options.ramp_s, coefficients)
-            t_waves = _time.perf_counter()
-            base = velocity.make_room(n_done, n_last - n_done)
-            status, steps, logged = integrate_steps(
-                y, n_done - base, n_last - base, dt, waves, kernel_half, velocity.rows, radiation_ss, model.params,
-                log_every, chunk_rows, n_last == n_steps,
-            )
-            t_integrated = _time.perf_counter()
-            block = chunk_rows[:logged].copy()  # the buffer is the next chunk's: hand out a copy
-            block_time = np.arange(n_logged, n_logged + logged) * (log_every * dt)
+        chunks = integrate_in_chunks(
+            integrate_steps, y, n_steps, dt, log_every, steps_per_chunk, layout.n_out, kernel_half, radiation_ss,
+            model.params, lambda first, n: _wave_chunk(table_key, sea, speed, dt, first, n, layout.wave_terms,
+                                                       excitation, options.ramp_s, coefficients))
+        for chunk in chunks:
+            t_logging = _time.perf_counter()
+            status, steps, block, block_time = chunk.status, chunk.steps, chunk.rows, chunk.time_s
             statistics.update(block_time, block)
             if options.keep_traces:
                 kept.append(block)
-            if writer is not None and logged > 0:
+            if writer is not None and block.size:
                 writer.write_block(block_time, block)
-            if on_block is not None and logged > 0:
+            if on_block is not None and block.size:
                 on_block(block_time, block)
             if writer is not None:
-                writer.write_diagnostics(time_s=(n_done + steps) * dt, wall_s=t_integrated - t_waves, steps=steps,
+                writer.write_diagnostics(time_s=(n_done + steps) * dt, wall_s=chunk.integration_s, steps=steps,
                                          sim_span_s=steps * dt)
-            n_logged += logged
             n_done += steps
-            timings["waves"] += t_waves - t_start
-            timings["integration"] += t_integrated - t_waves
-            timings["logging"] += _time.perf_counter() - t_integrated
+            timings["waves"] += chunk.waves_s
+            timings["integration"] += chunk.integration_s
+            timings["logging"] += _time.perf_counter() - t_logging
             if bar is not None:
                 bar.update(min(steps * dt, bar.total - bar.n))  # float sums must not pass the total
     except KeyboardInterrupt:

@@ -216,3 +216,18 @@ def test_the_linearised_time_loop_is_the_frequency_domain_model(n_cushions, one)
                          *((f"p_{c}", fd.cushion_pressure.sel(cushion=str(c))) for c in data.cushion.values)]:
         value = lin[channel].sel(complex="re").values + 1j * lin[channel].sel(complex="im").values
         np.testing.assert_allclose(value, ref.values, rtol=0, atol=1e-6 * np.abs(ref.values).max(), err_msg=channel)
+
+
+def test_a_run_in_chunks_is_the_run_in_one_bit_for_bit(one_model):
+    """The wave table and the velocity history are held one chunk at a time (ses_sim.chunks):
+    the shortest chunks (256 steps, 2.56 s) against the 10 s kernel window slide the history
+    several times a window."""
+    sea = regular(0.004, 2 * np.pi / 4.3)
+    whole = simulate_acss(one_model, 24.0, sea=sea, ramp_s=5.0, chunk_s=1000.0).traces
+    blocks = []
+    chunked = simulate_acss(one_model, 24.0, sea=sea, ramp_s=5.0, chunk_s=1.0,
+                            on_block=lambda t, rows: blocks.append(t.size)).traces
+    assert len(blocks) == 10 and sum(blocks) == whole.time.size
+    for name in whole.data_vars:
+        np.testing.assert_array_equal(chunked[name].values, whole[name].values, err_msg=name)
+    np.testing.assert_array_equal(chunked.time.values, whole.time.values)

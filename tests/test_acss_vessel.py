@@ -201,3 +201,32 @@ def test_a_run_that_leaves_the_physical_range_stops_in_one_line_and_keeps_its_lo
     assert code == 2 and "the pitch left the physical range" in err and len(err.strip().splitlines()) == 1, err
     log = read_log(tmp_path / "r.mcap")
     assert 0 < float(log.time[-1]) < 30 and float(np.abs(log["pitch"]).max()) > 0.1
+
+
+def test_a_barge_run_failing_half_way_keeps_the_log_it_wrote(tmp_path, monkeypatch):
+    """The barge's log is written as the run goes (chunk by chunk), as a ship's: a run that fails
+    after two chunks leaves at the path a readable log of those chunks, and no partial file."""
+    import warnings
+
+    from ses_sim import acss
+    from ses_sim.acss import run_acss
+    from ses_sim.waves import regular
+
+    written = []
+    write_block = acss.AcssLogWriter.write_block
+
+    def failing(self, time_s, rows):
+        if len(written) == 2:
+            raise RuntimeError("the disk went away")
+        written.append(float(time_s[-1]))
+        write_block(self, time_s, rows)
+
+    monkeypatch.setattr(acss.AcssLogWriter, "write_block", failing)
+    with pytest.raises(RuntimeError, match="disk"):
+        run_acss(load_acss("acss-barge"), regular(0.002, 2 * np.pi / 4.3), 40.0, 0.01, log_path=tmp_path / "b.mcap")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # not closed: read to its last complete chunk
+        log = read_log(tmp_path / "b.mcap")
+    assert len(written) == 2 and 0.0 < float(log.time.values[-1]) <= written[-1] + 1e-9
+    assert log.heave.size == log.time.size and "status" not in read_metadata(tmp_path / "b.mcap")
+    assert not list(tmp_path.glob("*partial*"))
