@@ -34,7 +34,7 @@ import xarray as xr
 
 from .dataset import MATRIX_DIMS
 from .kernels import DEFAULT_EXTENSION_FACTOR, DEFAULT_TAIL_POWER
-from .passivity import PASSIVITY_OMEGA, _min_eig_ratio
+from .passivity import MATRIX_PASSIVITY_OMEGA, MATRIX_PASSIVITY_TOLERANCE, PASSIVITY_OMEGA, _min_eig_ratio, enforce_matrix_passivity
 from .state_space import _fit_mask, _pair_data, _targets
 from .vector_fitting import (VF_ITERATIONS, _static_constraints, basis, constrained_lstsq, realize, relocated_poles,
                              same_poles, starting_poles, weighted_rows)
@@ -47,6 +47,13 @@ MATRIX_FIT_TOLERANCE = 0.06
 MATRIX_FIT_ADDED_MASS_TOLERANCE = 0.10
 #: largest number of poles (real states per input DOF) tried
 MATRIX_FIT_MAX_ORDER = 30
+#: weight of the damping tail's rows (B ∝ ω^−n above the last BEM frequency) against the BEM rows'. At
+#: full weight the tail, extrapolated from the last BEM value of entries that change sign near the
+#: top of the band (sloshing lid modes), stalls the 5- and 15-mode sets at B 0.18 (x3y0-Pitch at
+#: 7.2-7.8 rad/s) and adds the KK-offset of that assumed damping to A; without it the fit is within
+#: 0.01 in the band but 16-100 times the in-band peak just above it. At 0.1 it is a soft prior:
+#: 5 modes B 0.045 / A 0.083 at 14 poles, the fit above the band within 1.3 times the in-band peak.
+MATRIX_FIT_TAIL_WEIGHT = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,7 +174,8 @@ def _common_poles(omega: np.ndarray, k: np.ndarray, w_re: np.ndarray, w_im: np.n
 def fit_memory_matrix(ds: xr.Dataset, dofs: Sequence[str] | None = None, tolerance: float = MATRIX_FIT_TOLERANCE,
                       added_mass_tolerance: float = MATRIX_FIT_ADDED_MASS_TOLERANCE, max_order: int = MATRIX_FIT_MAX_ORDER, min_order: int = 2,
                       tail_power: float = DEFAULT_TAIL_POWER,
-                      extension_factor: float = DEFAULT_EXTENSION_FACTOR) -> MatrixRealization:
+                      extension_factor: float = DEFAULT_EXTENSION_FACTOR,
+                      tail_weight: float = MATRIX_FIT_TAIL_WEIGHT, passive: bool = False) -> MatrixRealization:
     """Common-pole fit of the coupled memory matrix of a hydro dataset, its order grown to ``tolerance``.
 
     Parameters
@@ -185,11 +193,19 @@ def fit_memory_matrix(ds: xr.Dataset, dofs: Sequence[str] | None = None, toleran
     tail_power, extension_factor : float
         The damping tail ``B ∝ ω^−tail_power`` above the last BEM frequency up to
         ``extension_factor`` times it, as the kernels and the pair fits assume.
+    tail_weight : float
+        Weight of those tail rows against the BEM rows (``MATRIX_FIT_TAIL_WEIGHT``; 1: the pair fits').
+    passive : bool
+        Perturb the accepted fit's residues least (in its weighted rows) until the Hermitian part of
+        K is positive semi-definite on ``MATRIX_PASSIVITY_OMEGA`` within ``MATRIX_PASSIVITY_TOLERANCE``
+        (:func:`ses_sim.hydro.passivity.enforce_matrix_passivity`); the errors are then the enforced
+        fit's, judged again against the tolerances (the BEM data are themselves indefinite by up
+        to 2 % in the band, so this costs accuracy).
 
     Returns
     -------
     MatrixRealization
-        The lowest order within ``tolerance``.
+        The lowest order within ``tolerance`` (enforced, with ``passive``).
 
     Raises
     ------
@@ -212,6 +228,7 @@ def fit_memory_matrix(ds: xr.Dataset, dofs: Sequence[str] | None = None, toleran
     w_fit = rows[0].omega_fit
     k = np.array([r.k_fit for r in rows])
     w_re, w_im = np.array([r.w_re for r in rows]), np.array([r.w_im for r in rows])
+    w_re[:, omega.size:] *= tail_weight                  # the tail rows follow the BEM rows
     best: MatrixRealization | None = None
     for order in range(min_order, max_order + 1, 2):
         poles = _common_poles(w_fit, k, w_re, w_im, order)
@@ -221,6 +238,8 @@ def fit_memory_matrix(ds: xr.Dataset, dofs: Sequence[str] | None = None, toleran
         for (i, j), r, k_e, wr, wi in zip(entries, rows, k, w_re, w_im):
             residues[i, j] = constrained_lstsq(*weighted_rows(phi, k_e, wr, wi), g_eq) * r.b_scale
         fit = _judged(dofs, poles, residues, tg, tolerance, added_mass_tolerance)
+        if passive:
+            fit = _enforced(fit, phi, k, w_re, w_im, rows, g_eq, tg)
         if best is None or fit.max_error < best.max_error:
             best = fit
         if fit.max_error <= 1.0:
@@ -231,10 +250,31 @@ def fit_memory_matrix(ds: xr.Dataset, dofs: Sequence[str] | None = None, toleran
                          f"up to order {max_order}: best B {best.damping_error.max():.4f}, A "
                          f"{best.added_mass_error.max():.4f} at order {best.order} (worst entry "
                          f"{dofs[worst[0]]}-{dofs[worst[1]]})")
-    k_dense = best.response(PASSIVITY_OMEGA)
-    scales = np.abs(np.diagonal(best.response(np.linspace(omega[0], omega[-1], 200)).real, axis1=1, axis2=2)).max(0)
-    ratio = _min_eig_ratio(k_dense, np.where(scales > 0, scales, 1.0))
+    ratio = _min_eig_ratio(best.response(MATRIX_PASSIVITY_OMEGA if passive else PASSIVITY_OMEGA), _scales(best))
     return replace(best, passivity_ratio=ratio, fit_time_s=time.perf_counter() - start)
+
+
+def _scales(fit: MatrixRealization) -> np.ndarray:
+    """Peak |Re K_ii| of the fit over the judged range: the Hermitian part's diagonal scaling."""
+    scales = np.abs(np.diagonal(fit.response(np.linspace(*fit.omega_judged, 200)).real, axis1=1, axis2=2)).max(0)
+    return np.where(scales > 0, scales, 1.0)
+
+
+def _enforced(fit: MatrixRealization, phi, k, w_re, w_im, rows, g_eq, tg) -> MatrixRealization:
+    """The fit made passive by :func:`ses_sim.hydro.passivity.enforce_matrix_passivity`, judged again."""
+    n = fit.n_dof
+
+    def response(omega, residues):
+        basis_w = basis(1j * omega, fit.poles)
+        if residues is None:
+            return np.repeat(basis_w[:, None, :], n, axis=1)
+        return np.einsum("wk,ijk->wij", basis_w, residues)
+
+    fit_rows = [weighted_rows(phi, k_e, wr, wi)[0] / r.b_scale for r, k_e, wr, wi in zip(rows, k, w_re, w_im)]
+    residues, ratio, _ = enforce_matrix_passivity(response, fit.residues, fit_rows, g_eq, _scales(fit),
+                                                  MATRIX_PASSIVITY_OMEGA, MATRIX_PASSIVITY_TOLERANCE)
+    return replace(_judged(fit.dofs, fit.poles, residues, tg, fit.tolerance, fit.added_mass_tolerance),
+                   passivity_ratio=ratio)
 
 
 def _judged(dofs, poles, residues, tg, tolerance: float, added_mass_tolerance: float) -> MatrixRealization:

@@ -11,6 +11,9 @@ from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.linalg import null_space
+
+from .vector_fitting import least_distance
 
 if TYPE_CHECKING:
     from .state_space import RadiationStateSpace
@@ -150,9 +153,7 @@ def _diagonal_scales(ss: RadiationStateSpace) -> np.ndarray:
 
 def _hermitian_eigs(k: np.ndarray, scales: np.ndarray) -> np.ndarray:
     """Eigenvalues (omega, n_dof) of S (K + Kᴴ)/2 S, S = diag(1/sqrt(scale_i))."""
-    s = 1.0 / np.sqrt(scales)
-    h = 0.5 * (k + np.conj(np.swapaxes(k, 1, 2))) * s[None, :, None] * s[None, None, :]
-    return np.linalg.eigvalsh(h)
+    return np.linalg.eigvalsh(_scaled_hermitian(k, 1.0 / np.sqrt(scales)))
 
 
 def _min_eig_ratio(k: np.ndarray, scales: np.ndarray) -> float:
@@ -164,3 +165,116 @@ def _min_eig_ratio(k: np.ndarray, scales: np.ndarray) -> float:
 def _scaled_hermitian_eigs(ss: RadiationStateSpace, omega: np.ndarray) -> np.ndarray:
     """Eigenvalues (omega, n_dof) of the scaled Hermitian part of the fit."""
     return _hermitian_eigs(ss.response(omega), _diagonal_scales(ss))
+
+
+#: Grid of the matrix fits' passivity: the check grid and the wider one of the pair fits (1e-3 to 1e3 rad/s)
+MATRIX_PASSIVITY_OMEGA = np.union1d(PASSIVITY_OMEGA, PASSIVITY_CONSTRAINT_OMEGA)
+#: Accepted smallest over largest eigenvalue of the scaled Hermitian part of an enforced matrix fit
+MATRIX_PASSIVITY_TOLERANCE = 1e-3
+#: The enforcement lifts each violating eigenvalue λ < 0 to +margin · |λ| (a margin against the
+#: linearisation's error, so that a few passes suffice; relative, so that it stays feasible where
+#: K is small, near ω = 0 and ω → ∞)
+MATRIX_PASSIVITY_MARGIN = 0.5
+#: Largest number of linearised passes of :func:`enforce_matrix_passivity`
+MATRIX_PASSIVITY_PASSES = 12
+
+
+def enforce_matrix_passivity(response, residues: np.ndarray, rows: list[np.ndarray], g_eq: np.ndarray,
+                             scales: np.ndarray, omega_pass: np.ndarray = MATRIX_PASSIVITY_OMEGA,
+                             tolerance: float = MATRIX_PASSIVITY_TOLERANCE,
+                             margin: float = MATRIX_PASSIVITY_MARGIN,
+                             passes: int = MATRIX_PASSIVITY_PASSES) -> tuple[np.ndarray, float, int]:
+    """Residues of a matrix fit perturbed least in its fit rows so that its Hermitian part is PSD.
+
+    The Hermitian part H(ω) = S (K + Kᴴ)/2 S (S = diag(1/sqrt(scale_i))) of a fit
+    ``K_ij(jω) = Σ_k φ_jk(jω) r_ijk`` is linear in the residues, and an eigenvalue λ with
+    unit eigenvector v moves by Re(uᴴ ΔK u), u = S v, to first order. Each pass takes the
+    local minima over ``omega_pass`` of every eigenvalue below −tolerance/10 × the largest
+    and asks each negative eigenvalue λ there to reach +``margin`` · |λ| (keeping the frequencies of the earlier passes, re-linearised), and solves the
+    least-squares change of the fit rows under those linear inequalities (with the
+    equalities ``g_eq`` kept, K(0) = 0): a least-distance problem in the whitened
+    residues, solved exactly as :func:`ses_sim.hydro.vector_fitting.constrained_lstsq`
+    solves its own (NNLS of the dual). Passes stop when the smallest eigenvalue over the
+    grid is at least −``tolerance`` × the largest.
+
+    Parameters
+    ----------
+    response : callable
+        ``response(omega, residues)`` → (omega, n, n) complex K of the fit, and
+        ``response(omega, None)`` → the basis (omega, n_col, n_basis) of each input column j
+        (φ_j; the same for every column of a common-pole fit).
+    residues : (n, n, n_basis) float array
+        The fit's real basis coefficients.
+    rows : list of (n_rows, n_basis) arrays, one per entry (i, j) in row-major order
+        The entry's weighted least-squares rows in the residues (the fit's own, so that the
+        objective is the change of the fit's weighted residual).
+    g_eq : (n_eq, n_basis) array
+        Equalities every entry's change keeps (g_eq Δr = 0).
+    scales : (n,) array
+        Diagonal scaling of the Hermitian part (peak Re K_ii).
+    omega_pass : array
+        Grid [rad/s].
+    tolerance, margin : float
+        Accepted smallest eigenvalue over the largest; the share of |λ| a violation is lifted above 0.
+    passes : int
+        Largest number of linearised passes.
+
+    Returns
+    -------
+    residues : array
+        The perturbed residues (the input if it was passive already).
+    ratio : float
+        Smallest over largest eigenvalue on ``omega_pass`` after the passes.
+    n_passes : int
+        Passes made (0: passive as fitted).
+    """
+    n = residues.shape[0]
+    s = 1.0 / np.sqrt(scales)
+    nsp = null_space(g_eq) if np.any(g_eq) else np.eye(residues.shape[2])
+    # whitening of each entry's change Δr = nsp · inv(u_e) · z_e: ‖rows_e Δr‖ = ‖z_e‖
+    maps = []
+    for r in rows:
+        m = r @ nsp
+        col = np.linalg.norm(m, axis=0)
+        col[col == 0] = 1.0
+        u = np.linalg.qr(m / col, mode="r")
+        maps.append(nsp @ (np.linalg.inv(u) / col[:, None]))
+    omega_pass = np.asarray(omega_pass, dtype=float)
+    phi_all = response(omega_pass, None)
+    kept: list[int] = []
+    ratio = np.nan
+    for n_pass in range(passes + 1):
+        h = _scaled_hermitian(response(omega_pass, residues), s)
+        eig, vec = np.linalg.eigh(h)
+        top = float(eig.max())
+        ratio = float(eig.min()) / top
+        if ratio >= -tolerance:
+            return residues, ratio, n_pass
+        if n_pass == passes:
+            break
+        low = eig < -0.1 * tolerance * top
+        for k in range(n):
+            e = eig[:, k]
+            minima = np.flatnonzero(low[:, k] & (e <= np.r_[np.inf, e[:-1]]) & (e <= np.r_[e[1:], np.inf]))
+            kept.extend(int(w) for w in minima)
+        kept = sorted(set(kept))
+        e_rows, f = [], []
+        for w in kept:
+            for k in np.flatnonzero(eig[w] < 0):
+                u = s * vec[w, :, k]
+                # Re(ū_i u_j φ_jb) per entry (i, j) and basis b
+                coef = (np.conj(u)[:, None, None] * u[None, :, None] * phi_all[w][None, :, :]).real
+                e_rows.append(np.concatenate([coef[i, j] @ maps[i * n + j] for i in range(n) for j in range(n)]))
+                f.append(-(1.0 + margin) * eig[w, k])
+        e_mat = np.array(e_rows)
+        norm = np.maximum(np.linalg.norm(e_mat, axis=1), 1e-300)
+        z = least_distance(e_mat / norm[:, None], np.array(f) / norm)
+        m_basis = maps[0].shape[1]
+        residues = residues + np.array([maps[e] @ z[e * m_basis:(e + 1) * m_basis] for e in range(n * n)]
+                                       ).reshape(residues.shape)
+    return residues, ratio, passes
+
+
+def _scaled_hermitian(k: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """S (K + Kᴴ)/2 S, S = diag(s)."""
+    return 0.5 * (k + np.conj(np.swapaxes(k, 1, 2))) * s[None, :, None] * s[None, None, :]

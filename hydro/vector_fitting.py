@@ -121,10 +121,19 @@ def constrained_lstsq(r: np.ndarray, rhs: np.ndarray, g_eq: np.ndarray,
     norm = np.maximum(np.linalg.norm(e, axis=1), 1e-300)
     e /= norm[:, None]
     h /= norm
-    # With ζ = u x − qᵀrhs the problem is min ‖ζ‖ s.t. e ζ ≥ f (least distance);
-    # its dual is the NNLS below, whose residual gives ζ.
+    # With ζ = u x − qᵀrhs the problem is min ‖ζ‖ s.t. e ζ ≥ f (least distance).
     y0 = q.T @ rhs
-    f = h - e @ y0
+    zeta = least_distance(e, h - e @ y0)
+    x = np.linalg.solve(u, zeta + y0)
+    return x_p + nsp @ (x / scale)
+
+
+def least_distance(e: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """ζ of least ‖ζ‖ with e ζ ≥ f (Lawson & Hanson's least-distance problem).
+
+    Its dual is an NNLS, whose residual gives ζ. Rows of ``e`` should be of O(1) norm.
+    Raises ValueError if the constraints are infeasible.
+    """
     mat = np.vstack([e.T, f[None, :]])
     target = np.zeros(mat.shape[0])
     target[-1] = 1.0
@@ -132,9 +141,7 @@ def constrained_lstsq(r: np.ndarray, rhs: np.ndarray, g_eq: np.ndarray,
     res = mat @ sol - target
     if abs(res[-1]) < 1e-12:
         raise ValueError("inequality constraints are infeasible with the equality constraints")
-    zeta = -res[:-1] / res[-1]
-    x = np.linalg.solve(u, zeta + y0)
-    return x_p + nsp @ (x / scale)
+    return -res[:-1] / res[-1]
 
 
 def _static_constraints(poles: np.ndarray, n_extra: int = 0) -> np.ndarray:

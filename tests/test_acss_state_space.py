@@ -116,3 +116,43 @@ def test_the_vessel_file_switches_the_memory():
     assert model.kernel_half.shape[0] == 1                      # no convolution left
     run = run_acss(vessel, regular(0.002, 2 * np.pi / 4.3), 5.0, DT, data=data)
     assert run.status == "completed", run.message
+
+
+def _hermitian_ratio_of_the_matrices(fit, omega):
+    """Smallest over largest eigenvalue over ``omega`` of S (K + Kᴴ)/2 S, K = C (jωI − A)⁻¹ B + D of the
+    realisation's own matrices (through the eigen-decomposition of A), S = diag(1/sqrt(peak Re K_ii))."""
+    a_r, b_r, c_r, d_r = fit.block()
+    lam, v = np.linalg.eig(a_r)
+    left, right = c_r @ v, np.linalg.solve(v, b_r)
+    k = np.einsum("ik,wk,kj->wij", left, 1.0 / (1j * omega[:, None] - lam[None, :]), right) + d_r
+    peak = np.abs(np.diagonal(k.real, axis1=1, axis2=2))[(omega >= fit.omega_judged[0])
+                                                         & (omega <= fit.omega_judged[1])].max(0)
+    s = 1.0 / np.sqrt(peak)
+    h = 0.5 * (k + np.conj(np.swapaxes(k, 1, 2))) * s[None, :, None] * s[None, None, :]
+    eig = np.linalg.eigvalsh(h)
+    return eig.min() / eig.max()
+
+
+@pytest.mark.parametrize("n_modes, tolerances", [(1, (0.06, 0.10)), (5, (0.07, 0.10))])
+def test_the_enforced_fit_is_passive_within_its_tolerances(n_modes, tolerances):
+    """``passive=True``: the Hermitian part of the realisation's own K(jω) is PSD to 1e-3 of its largest
+    eigenvalue on 6000 points from 1e-3 to 1e3 rad/s, where the plain fit's is not; errors within tolerances."""
+    from ses_sim.hydro import cushion_modes as cm
+    from ses_sim.hydro.passivity import MATRIX_PASSIVITY_OMEGA, MATRIX_PASSIVITY_TOLERANCE
+
+    n_x = {1: 0, 5: 4}[n_modes]
+    omega = np.concatenate([[0.25, 0.5, 0.75, 1.0, 1.5], np.arange(2.0, 7.801, 0.2)])
+    data = cm.solve_cushion_modes(cm.AcssBarge.pinkster_1998(1), omega, 0.125, cache=True, n_x=n_x, n_y=0)
+    tol, tol_a = tolerances
+    plain = fit_memory_matrix(data, tolerance=tol, added_mass_tolerance=tol_a)
+    fit = fit_memory_matrix(data, tolerance=tol, added_mass_tolerance=tol_a, passive=True)
+    ratio_plain = _hermitian_ratio_of_the_matrices(plain, MATRIX_PASSIVITY_OMEGA)
+    ratio = _hermitian_ratio_of_the_matrices(fit, MATRIX_PASSIVITY_OMEGA)
+    print(f"\n{n_modes} lid modes: plain fit {plain.order} poles, B {plain.damping_error.max():.3f}, A "
+          f"{plain.added_mass_error.max():.3f}, Hermitian min/max {ratio_plain:+.4f}; enforced {fit.order} poles, "
+          f"B {fit.damping_error.max():.3f}, A {fit.added_mass_error.max():.3f}, {ratio:+.5f}")
+    assert ratio_plain < -0.005                    # there was something to enforce
+    assert ratio >= -MATRIX_PASSIVITY_TOLERANCE
+    assert fit.passivity_ratio == pytest.approx(ratio, abs=1e-4)
+    assert fit.damping_error.max() <= tol and fit.added_mass_error.max() <= tol_a
+    assert np.linalg.eigvals(fit.block()[0]).real.max() < 0
