@@ -16,7 +16,8 @@ wall's vertical motion there. Where it is positive, air leaves through it as thr
 an orifice (``c_d``) driven by the head of water the air has pushed below the edge,
 ``ρ_w g · gap`` (the water outside stands at the edge at the inner surface's pressure
 less that head). Otherwise the air mass stays what it was at rest (docs/model.md,
-"Cushion modes").
+"Cushion modes"). Under a midship bulkhead between two cushions the same law passes the
+air of the cushion whose water falls below the bulkhead's edge into the other.
 """
 
 from __future__ import annotations
@@ -103,6 +104,11 @@ class ClosedCushion(Subsystem):
         self.c_d = c_d
         self.dofs = tuple(str(d) for d in data.radiating_dof.values)
         self.gap_rest, self.gap_matrix, self.edge_length = wall_gaps(data, cushion)
+        # the bulkhead's side of this cushion, and the cushion its air passes to
+        bulkhead = wall_gaps(data, cushion, "bulkhead")
+        others = [str(c) for c in data.cushion.values if str(c) != cushion]
+        self.neighbour = others[0] if bulkhead[0].size and len(others) == 1 else None
+        self.bulkhead = bulkhead if self.neighbour is not None else None
         self.volume_change = data["air_volume_change"].sel(cushion=cushion).values.astype(float)
         self.v_rest = float(data["cushion_volume"].sel(cushion=cushion))
         self.p_ambient = float(data.attrs["barge_p_atm_pa"])
@@ -132,7 +138,10 @@ class ClosedCushion(Subsystem):
                 "v_min": V_MIN_SHARE * self.v_rest, "m_min": V_MIN_SHARE * self.rest_air_mass(),
                 "c_d": self.c_d, "rho_g_water": self.rho_g_water,
                 "n_edge": float(self.gap_rest.size),
-                "walls": np.concatenate([self.gap_rest, self.gap_matrix.ravel(), self.edge_length])}
+                "walls": np.concatenate([self.gap_rest, self.gap_matrix.ravel(), self.edge_length]),
+                **({} if self.bulkhead is None else {
+                    "n_bulkhead": float(self.bulkhead[0].size),
+                    "bulkhead": np.concatenate([self.bulkhead[0], self.bulkhead[1].ravel(), self.bulkhead[2]])})}
 
     def _moving(self) -> list[tuple[str, float]]:
         """The DOFs that change this cushion's volume, with their volume change [m³ per unit]."""
@@ -147,6 +156,12 @@ class ClosedCushion(Subsystem):
                                     self._signal("rho")),
                      (self._signal("leak_area"), self._signal("wall_gap"), self._signal("q_leak"),
                       self._signal("mdot_leak")))]
+        if self.bulkhead is not None:
+            # the same orifice law, into the other cushion
+            out.append(Stage(wall_leakage, ("P@bulkhead", "p.n_bulkhead", positions, "p.c_d", "p.rho_g_water",
+                                            self._signal("rho")),
+                             (self._signal("bulkhead_area"), self._signal("bulkhead_gap"),
+                              self._signal("q_bulkhead"), self._signal("mdot_bulkhead"))))
         for d, _ in self._moving():
             j = self.dofs.index(d)
             out.append(Stage(pressure_force, (self._signal("dp"), f"p.volume_change[{j}]"),
@@ -157,7 +172,10 @@ class ClosedCushion(Subsystem):
         return (self._signal("mdot"),)
 
     def contributions(self):
-        return (Contribution(self._signal("mdot_leak"), self._signal("mdot"), -1.0),) + tuple(
+        bulkhead = () if self.bulkhead is None else (
+            Contribution(self._signal("mdot_bulkhead"), self._signal("mdot"), -1.0),
+            Contribution(self._signal("mdot_bulkhead"), f"mdot_{self.neighbour}"))
+        return (Contribution(self._signal("mdot_leak"), self._signal("mdot"), -1.0),) + bulkhead + tuple(
             Contribution(f"f_air_{self.cushion}_{dof_states(d)[0]}", force_sum(d)) for d, _ in self._moving())
 
     def channels(self):
@@ -169,7 +187,11 @@ class ClosedCushion(Subsystem):
                 Channel(self._signal("leak_area"), "m^2", f"open area under the walls of cushion {self.cushion}",
                         "flows"),
                 Channel(self._signal("mdot_leak"), "kg/s", f"air leaking under the walls of cushion {self.cushion}",
-                        "flows"))
+                        "flows")) + (() if self.bulkhead is None else (
+                Channel(self._signal("bulkhead_gap"), "m", f"widest gap under the bulkhead on cushion "
+                        f"{self.cushion}'s side (negative: its water stands above the edge)", "flows"),
+                Channel(self._signal("mdot_bulkhead"), "kg/s", f"air passing under the bulkhead from cushion "
+                        f"{self.cushion} to cushion {self.neighbour}", "flows")))
 
     def limits(self):
         return (Limit(self._signal("v"), f"cushion {self.cushion} collapsed (its volume fell below "
@@ -179,13 +201,14 @@ class ClosedCushion(Subsystem):
                       min_param=f"{self.name}.m_min"))
 
 
-def wall_gaps(data: xr.Dataset, cushion: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The gaps under the outer walls of a cushion, one element per lid panel along a wall.
+def wall_gaps(data: xr.Dataset, cushion: str, walls: str = "outer") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The gaps under a cushion's outer walls, or under its bulkhead, one element per lid panel along them.
 
     Returns the gaps at rest ``h − T`` [m], the matrix ``∂gap/∂q`` (n_edge, n_dof) — the
     wall's rise ``heave + y roll − x pitch`` at the wall, less the water surface at the
-    panel next to it — and the elements' lengths [m]. A midship bulkhead is not an outer
-    wall: air under it would pass to the other cushion, which is not modelled.
+    panel next to it — and the elements' lengths [m]. ``walls = "bulkhead"`` gives the
+    elements along the midship bulkhead on this cushion's side (none for one cushion):
+    air under it passes to the other cushion.
     """
     barge = barge_of(data)
     c = list(data.cushion.values).index(cushion)
@@ -205,10 +228,10 @@ def wall_gaps(data: xr.Dataset, cushion: str) -> tuple[np.ndarray, np.ndarray, n
                                                y0 + (np.arange(n_y) + 0.5) * (y1 - y0) / n_y))
     elements = []                                   # (lid panel or -1, wall x, wall y, length)
     for edge, outer in ((x0, np.isclose(x0, -a)), (x1, np.isclose(x1, a))):
-        if outer:
+        if outer == (walls == "outer"):
             row = np.isclose(x, x.min() if edge == x0 else x.max())
             elements += [(on[i], edge, y[i], (y1 - y0) / n_y) for i in np.flatnonzero(row)]
-    for edge in (y0, y1):
+    for edge in ((y0, y1) if walls == "outer" else ()):
         if np.isclose(abs(edge), b):
             row = np.isclose(y, y.min() if edge == y0 else y.max())
             elements += [(on[i], x[i], edge, (x1 - x0) / n_x) for i in np.flatnonzero(row)]
