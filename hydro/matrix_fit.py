@@ -47,13 +47,15 @@ MATRIX_FIT_TOLERANCE = 0.06
 MATRIX_FIT_ADDED_MASS_TOLERANCE = 0.10
 #: largest number of poles (real states per input DOF) tried
 MATRIX_FIT_MAX_ORDER = 30
-#: weight of the damping tail's rows (B ∝ ω^−n above the last BEM frequency) against the BEM rows'. At
-#: full weight the tail, extrapolated from the last BEM value of entries that change sign near the
-#: top of the band (sloshing lid modes), stalls the 5- and 15-mode sets at B 0.18 (x3y0-Pitch at
-#: 7.2-7.8 rad/s) and adds the KK-offset of that assumed damping to A; without it the fit is within
-#: 0.01 in the band but 16-100 times the in-band peak just above it. At 0.1 it is a soft prior:
-#: 5 modes B 0.045 / A 0.083 at 14 poles, the fit above the band within 1.3 times the in-band peak.
-MATRIX_FIT_TAIL_WEIGHT = 0.1
+#: weight of the damping tail's rows (B ∝ ω^−n above the last BEM frequency) against the BEM rows'; 1 is
+#: the pair fits' (and the kernels' assumption, which the convolution runs). At full weight the tail,
+#: extrapolated from the last BEM value of entries that change sign near the top of the band (sloshing
+#: lid modes), stalls the 5- and 15-mode sets at B 0.18 (x3y0-Pitch at 7.2-7.8 rad/s) and adds the
+#: KK-offset of that assumed damping to A; without it the fit is within 0.01 in the band but 16-100 times
+#: the in-band peak just above it. At 0.1 it is a soft prior: 5 modes B 0.054 / A 0.086 at 12 poles, the
+#: fit above the band within 1.3 times the in-band peak; but the 9-DOF test set's pitch in 4.3 rad/s head
+#: waves then differs from the convolution's by 2.7 % of its peak, so the default keeps the kernels' tail.
+MATRIX_FIT_TAIL_WEIGHT = 1.0
 
 
 @dataclass(frozen=True, eq=False)

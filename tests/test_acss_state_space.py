@@ -135,7 +135,7 @@ def _hermitian_ratio_of_the_matrices(fit, omega):
 
 @pytest.mark.parametrize("n_modes, tolerances", [(1, (0.06, 0.10)), (5, (0.07, 0.10))])
 def test_the_enforced_fit_is_passive_within_its_tolerances(n_modes, tolerances):
-    """``passive=True``: the Hermitian part of the realisation's own K(jω) is PSD to 1e-3 of its largest
+    """``tail_weight=0.1, passive=True``: the Hermitian part of the realisation's own K(jω) is PSD to 1e-3 of its largest
     eigenvalue on 6000 points from 1e-3 to 1e3 rad/s, where the plain fit's is not; errors within tolerances."""
     from ses_sim.hydro import cushion_modes as cm
     from ses_sim.hydro.passivity import MATRIX_PASSIVITY_OMEGA, MATRIX_PASSIVITY_TOLERANCE
@@ -144,8 +144,8 @@ def test_the_enforced_fit_is_passive_within_its_tolerances(n_modes, tolerances):
     omega = np.concatenate([[0.25, 0.5, 0.75, 1.0, 1.5], np.arange(2.0, 7.801, 0.2)])
     data = cm.solve_cushion_modes(cm.AcssBarge.pinkster_1998(1), omega, 0.125, cache=True, n_x=n_x, n_y=0)
     tol, tol_a = tolerances
-    plain = fit_memory_matrix(data, tolerance=tol, added_mass_tolerance=tol_a)
-    fit = fit_memory_matrix(data, tolerance=tol, added_mass_tolerance=tol_a, passive=True)
+    plain = fit_memory_matrix(data, tolerance=tol, added_mass_tolerance=tol_a, tail_weight=0.1)
+    fit = fit_memory_matrix(data, tolerance=tol, added_mass_tolerance=tol_a, tail_weight=0.1, passive=True)
     ratio_plain = _hermitian_ratio_of_the_matrices(plain, MATRIX_PASSIVITY_OMEGA)
     ratio = _hermitian_ratio_of_the_matrices(fit, MATRIX_PASSIVITY_OMEGA)
     print(f"\n{n_modes} lid modes: plain fit {plain.order} poles, B {plain.damping_error.max():.3f}, A "
@@ -156,3 +156,7 @@ def test_the_enforced_fit_is_passive_within_its_tolerances(n_modes, tolerances):
     assert fit.passivity_ratio == pytest.approx(ratio, abs=1e-4)
     assert fit.damping_error.max() <= tol and fit.added_mass_error.max() <= tol_a
     assert np.linalg.eigvals(fit.block()[0]).real.max() < 0
+    if n_modes == 5:      # the soft tail is what lets 5 modes reach the default tolerances; at full weight B stalls
+        assert plain.damping_error.max() <= 0.06
+        with pytest.raises(ValueError, match="did not reach"):
+            fit_memory_matrix(data, tolerance=0.06, added_mass_tolerance=0.10, tail_weight=1.0, max_order=20)
