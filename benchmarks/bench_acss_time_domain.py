@@ -40,7 +40,9 @@ DT = 0.01
 #: number of lid modes -> cosine orders (n_x, n_y)
 MODES = {1: (0, 0), 5: (4, 0), 15: (4, 2)}
 #: the state-space fit's B and A tolerances per set: the defaults where they are reached (1 mode), else
-#: what is (5 and 15 modes: the lid modes' damping peaks at the top of the BEM range, docs/model.md)
+#: what is (5 and 15 modes: the lid modes' damping peaks at the top of the BEM range, docs/model.md;
+#: with the damping tail's rows at weight 0.1, ``fit_memory_matrix(tail_weight=0.1)``, 5 modes reach the
+#: defaults, 15 modes B 0.08 and A 0.2, not through ``acss_model``)
 FIT_TOLERANCES = {1: (0.06, 0.10), 5: (0.2, 0.2), 15: (0.2, 0.2)}
 
 
@@ -161,7 +163,7 @@ def report(res: dict) -> str:
               "that is the check of the gaps under the walls, one row of the gap matrix (every DOF) per lid "
               "panel along a wall at every stage. A state-space fit of the coupled memory (as the ship's "
               "radiation has) removes most of the rest: the pair fits of the lid modes did not reach "
-              "the fit tolerance on this mesh, the common-pole matrix fit above reaches its default tolerances (B 0.06, A 0.10) with 1 mode and 0.2 with 5 and 15 (the Hermitian part then far from passive), its decays within 0.4 % of the convolution in every set (docs/model.md, Cushion modes).",
+              "the fit tolerance on this mesh, the common-pole matrix fit above reaches its default tolerances (B 0.06, A 0.10) with 1 mode and 0.2 with 5 and 15, the Hermitian part not passive. Not timed here (`fit_memory_matrix` alone, not through `acss_model`): with the damping tail's rows at weight 0.1 (`tail_weight=0.1`) 5 modes reach B 0.054 / A 0.086 at 12 poles and 15 modes B 0.066-0.082 / A 0.20 (A − A∞ of the y2 modes' pairs off by a near-constant 0.16-0.20 from 0.25 rad/s up); `passive=True` makes the Hermitian part PSD within 1e-3 (1 mode B 0.058 / A 0.072 at 8 poles, 5 modes B 0.065 / A 0.085 at 22). Decays against the convolution's below (docs/model.md, Cushion modes).",
               "", "Free-decay natural frequencies [rad/s] against the number of lid modes (Table I: heave 5.00, "
               "pitch 4.33, roll 2.96), and against the 15-mode set:", "",
               "| lid modes | heave | pitch | roll |", "|---|---|---|---|"]
