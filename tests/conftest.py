@@ -107,3 +107,29 @@ def assert_within_welch_band(stats, min_significant: int, m0_rel: float) -> None
         m0_td = np.trapezoid(np.where(np.isfinite(lin), c.spectrum.values, 0.0), stats.omega_e.values)
         m0_lin = np.trapezoid(np.nan_to_num(lin), stats.omega_e.values)
         assert abs(m0_td / m0_lin - 1.0) <= m0_rel, (name, m0_td / m0_lin)
+
+
+def small_regular_wave_run(vessel: Vessel, omega_e: float, amplitude_m: float = 0.002):
+    """A small regular head wave met at ``omega_e`` [rad/s] (40 s at dt 2 ms, 10 s ramp): the
+    whole periods of its traces after the ramp, the cushion pressure's first harmonic there,
+    and that of the linear model (``linear_rao``), both per metre of wave amplitude.
+
+    Returns ``(traces, window, p_first, p_linear)``.
+    """
+    from ses_sim import waves
+    from ses_sim.analysis.harmonics import harmonic_fit, whole_periods
+    from ses_sim.analysis.linear import linear_rao
+    from ses_sim.analysis.rao import wave_frequency_of
+    from ses_sim.run import RunOptions, simulate
+
+    omega = float(wave_frequency_of(omega_e, vessel.speed_m_s, vessel.environment.g_m_s2))
+    lin = linear_rao(vessel, [omega], above_data="tail")
+    p_lin = complex(lin.p_cushion.sel(complex="re").item(), lin.p_cushion.sel(complex="im").item())
+    run = simulate(vessel, waves.regular(2 * amplitude_m, 2 * np.pi / omega),
+                   RunOptions(duration_s=40.0, dt_s=0.002, ramp_s=10.0, progress=False, keep_traces=True))
+    assert run.status == "completed", run.message
+    tr = run.traces
+    t = tr.time.values
+    window = whole_periods(t, omega_e, t[-1], 40)
+    p = harmonic_fit(t[window], tr.p_cushion.values[window], omega_e, 3).first / amplitude_m
+    return tr, window, p, p_lin

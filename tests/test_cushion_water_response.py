@@ -20,10 +20,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import ses_sim_cli
+from conftest import ses_sim_cli, small_regular_wave_run
 from ses_sim import waves
-from ses_sim.analysis.harmonics import harmonic_fit, whole_periods
+from ses_sim.analysis.harmonics import harmonic_fit
 from ses_sim.analysis.linear import linear_rao, natural_modes
+from ses_sim.analysis.rao import wave_frequency_of
 from ses_sim.config import load_vessel, with_value
 from ses_sim.equilibrium import equilibrium_of
 from ses_sim.hydro.cushion_patch import patch_volume_transfer
@@ -52,11 +53,6 @@ def _exact_volume(vessel, omega_e):
     if c.water_response == "strip2d":
         return c.beam_m * complex(volume_transfer(omega_e, vessel.speed_m_s, c.x_aft_m, c.x_fwd_m, rho=rho, g=G)[0])
     return complex(patch_volume_transfer(omega_e, vessel.speed_m_s, c.x_aft_m, c.x_fwd_m, c.beam_m, rho=rho, g=G))
-
-
-def _wave_frequency(omega_e, speed):
-    """Head seas: ω_e = ω + ω² U / g."""
-    return (-1 + np.sqrt(1 + 4 * speed * omega_e / G)) / (2 * speed / G)
 
 
 @pytest.mark.parametrize("model", ["strip2d", "patch3d"])
@@ -92,20 +88,12 @@ def test_the_water_pushed_down_adds_to_the_cushion_volume(models, model):
                                             ("patch3d", 10.0)])
 def test_time_loop_matches_the_linear_model_and_the_exact_response(models, model, omega_e):
     on = models[model]
-    u = on.speed_m_s
-    omega = _wave_frequency(omega_e, u)
     amplitude = 0.002
-    lin = linear_rao(on, [omega], above_data="tail")
-    p_lin = complex(lin.p_cushion.sel(complex="re").item(), lin.p_cushion.sel(complex="im").item())
-    run = simulate(on, waves.regular(2 * amplitude, 2 * np.pi / omega),
-                   RunOptions(duration_s=40.0, dt_s=0.002, ramp_s=10.0, progress=False, keep_traces=True))
-    assert run.status == "completed", run.message
-    tr = run.traces
+    tr, window, p_per_m, p_lin = small_regular_wave_run(on, omega_e, amplitude)
     t = tr.time.values
-    window = whole_periods(t, omega_e, t[-1], 40)
-    p = harmonic_fit(t[window], tr.p_cushion.values[window], omega_e, 3).first
+    p = p_per_m * amplitude
     v = harmonic_fit(t[window], tr.v_cushion_waves.values[window], omega_e, 3).first
-    assert abs(p / amplitude - p_lin) < 0.01 * abs(p_lin)
+    assert abs(p_per_m - p_lin) < 0.01 * abs(p_lin)
     expected = _exact_volume(on, omega_e) * p
     print(f"\n{model}, 50 kn, omega_e {omega_e}: p_cushion {abs(p) / amplitude:.0f} Pa/m (linear {abs(p_lin):.0f}); "
           f"water volume {abs(v):.4g} m^3 against the exact response {abs(expected):.4g} "
@@ -132,7 +120,7 @@ def test_the_interaction_moves_the_cushion_mode(ships):
 
 def _peaks(vessel, omega_e):
     """|RAO| peaks of p_cushion and the bow acceleration over ω_e (head seas, linear model)."""
-    rao = linear_rao(vessel, _wave_frequency(omega_e, vessel.speed_m_s), above_data="tail")
+    rao = linear_rao(vessel, wave_frequency_of(omega_e, vessel.speed_m_s, G), above_data="tail")
     return {ch: float(np.max(np.abs(rao[ch].sel(complex="re").values + 1j * rao[ch].sel(complex="im").values)))
             for ch in ("p_cushion", "acc_bow")}
 

@@ -22,15 +22,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import ses_sim_cli
-from ses_sim import waves
-from ses_sim.analysis.harmonics import harmonic_fit, whole_periods
+from conftest import ses_sim_cli, small_regular_wave_run
+from ses_sim.analysis.harmonics import harmonic_fit
 from ses_sim.analysis.linear import linear_rao
+from ses_sim.analysis.rao import wave_frequency_of
 from ses_sim.config import load_vessel, with_value
 from ses_sim.equilibrium import equilibrium_of
 from ses_sim.hydro.cushion_waves import end_elevation_transfer
 from ses_sim.model import evaluate_at
-from ses_sim.run import RunOptions, simulate
 from ses_sim.subsystems.cushion_waves import DEFAULT_BAND, FIT_TOLERANCE, end_fits_for_vessel
 
 G = 9.81
@@ -49,11 +48,6 @@ def _closed_form(vessel, omega):
     c, env = vessel.cushion, vessel.environment
     return dict(zip(ENDS, end_elevation_transfer(omega, vessel.speed_m_s, c.x_aft_m, c.x_fwd_m,
                                                  rho=env.rho_water_kg_m3, g=env.g_m_s2)))
-
-
-def _wave_frequency(omega_e, speed):
-    """Head seas: ω_e = ω + ω² U / g."""
-    return (-1 + np.sqrt(1 + 4 * speed * omega_e / G)) / (2 * speed / G)
 
 
 def test_each_end_s_fit_reproduces_the_strip_s_closed_form(ships):
@@ -119,30 +113,21 @@ def test_the_seals_and_the_deck_see_the_end_elevations_and_the_keels_do_not(ship
 
 def test_time_loop_end_elevations_are_the_closed_form_times_the_pressure(ships):
     _, on = ships
-    omega_e = 8.35
-    omega = _wave_frequency(omega_e, on.speed_m_s)
-    amplitude = 0.002
-    lin = linear_rao(on, [omega], above_data="tail")
-    p_lin = complex(lin.p_cushion.sel(complex="re").item(), lin.p_cushion.sel(complex="im").item())
-    run = simulate(on, waves.regular(2 * amplitude, 2 * np.pi / omega),
-                   RunOptions(duration_s=40.0, dt_s=0.002, ramp_s=10.0, progress=False, keep_traces=True))
-    assert run.status == "completed", run.message
-    tr = run.traces
+    omega_e, amplitude = 8.35, 0.002
+    tr, window, p, p_lin = small_regular_wave_run(on, omega_e, amplitude)
+    assert abs(p - p_lin) < 0.01 * abs(p_lin)
     t = tr.time.values
-    window = whole_periods(t, omega_e, t[-1], 40)
-    p = harmonic_fit(t[window], tr.p_cushion.values[window], omega_e, 3).first
-    assert abs(p / amplitude - p_lin) < 0.01 * abs(p_lin)
     exact = _closed_form(on, np.array([omega_e]))
     for end in ENDS:
         zeta = harmonic_fit(t[window], tr[f"cushion_wave_{end}"].values[window], omega_e, 3).first
-        expected = complex(exact[end][0]) * p
+        expected = complex(exact[end][0]) * p * amplitude
         print(f"\n{end}, 50 kn, omega_e {omega_e}: {abs(zeta) * 1e3:.3f} mm against the closed form's "
               f"{abs(expected) * 1e3:.3f} mm ({100 * abs(zeta - expected) / abs(expected):.2f} %)")
         assert abs(zeta - expected) < 0.02 * abs(expected)
 
 
 def _pressure_peak(vessel, omega_e):
-    rao = linear_rao(vessel, _wave_frequency(omega_e, vessel.speed_m_s), above_data="tail")
+    rao = linear_rao(vessel, wave_frequency_of(omega_e, vessel.speed_m_s, G), above_data="tail")
     return float(np.max(np.abs(rao.p_cushion.sel(complex="re").values + 1j * rao.p_cushion.sel(complex="im").values)))
 
 
