@@ -118,7 +118,7 @@ def _log_minus(r: np.ndarray, side: np.ndarray) -> np.ndarray:
 
 
 def _integrals_ab(r: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A(r) and B(r) of the module docstring, at roots r (side as in :func:`_g`)."""
+    """A(r) and B(r) (docs/model.md, "Cushion-generated waves", Evaluation) at roots r (side as in :func:`_g`)."""
     r = np.asarray(r, dtype=complex)
     side = np.asarray(side)
     c_int, s_int = _cos_sin_integrals(r, side)
@@ -167,7 +167,7 @@ def _flat_inputs(omega_nd, froude) -> tuple[np.ndarray, np.ndarray, tuple[int, .
 
 
 def nondimensional_response(omega_nd, froude) -> tuple[np.ndarray, np.ndarray]:
-    """h(Ω, F) and μ(Ω, F) of the module docstring.
+    """h(Ω, F) and μ(Ω, F) of docs/model.md, "Cushion-generated waves" (Evaluation).
 
     Parameters
     ----------
@@ -362,8 +362,8 @@ def steady_volume(speed_m_s, x_aft_m: float, x_fwd_m: float, *, rho: float = RHO
                   g: float = GRAVITY) -> np.ndarray:
     """Zero-frequency (steady) displaced volume per unit beam and pressure [m^2/Pa].
 
-    Closed form h(0, F) = 1 − (2F²/π) f(1/F²) (module docstring), independent of the
-    general evaluation; L/(ρg) at U = 0, negative for F = U/√(gL) > 0.911.
+    Closed form h(0, F) = 1 − (2F²/π) f(1/F²) (docs/model.md, "Cushion-generated waves",
+    Closed forms and limits), independent of the general evaluation; L/(ρg) at U = 0, negative for F = U/√(gL) > 0.911.
     """
     length = _check_strip(x_aft_m, x_fwd_m)
     f2 = np.asarray(speed_m_s, float) ** 2 / (g * length)
@@ -415,7 +415,7 @@ def wave_power(omega_e_rad_s, speed_m_s, x_aft_m: float, x_fwd_m: float, *,
     cushion : ndarray
         Σ_j (ω/σ_j) × the same fluxes (wave action), σ_j = ω − Uk_j: the work of the
         pressure on the displaced volume, which equals −(ω/2) Im(V̂/p̂). Negative at
-        some frequencies at forward speed (see the module docstring).
+        some frequencies at forward speed (docs/model.md, "Cushion-generated waves", Energy).
     """
     length = _check_strip(x_aft_m, x_fwd_m)
     w, u = np.broadcast_arrays(np.asarray(omega_e_rad_s, float), np.asarray(speed_m_s, float))

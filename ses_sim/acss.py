@@ -167,7 +167,8 @@ class AcssRun:
     Attributes
     ----------
     traces : ``xarray.Dataset`` over ``time`` [s], one variable per channel (with its units).
-    status : ``"completed"``, or ``"stopped"`` when the run left the physical range.
+    status : ``"completed"``, ``"stopped"`` when the run left the physical range, or
+        ``"interrupted"`` (Ctrl-C; the traces and the log up to it are kept).
     message : what stopped it, or ``"completed"``.
     """
 
@@ -220,21 +221,26 @@ def simulate_acss(model: AcssModel, duration_s: float, *, sea: WaveComponents | 
         return wave_table(sea, 0.0, dt, n, layout.wave_terms, excitation, ramp_s, first_step=first,
                           coefficients=coefficients).columns
 
-    times, blocks, steps, status = [], [], 0, STATUS_OK
-    for chunk in integrate_in_chunks(model.code.integrate_steps, y, n_steps, dt, log_every,
-                                     chunk_steps(chunk_s, duration_s, dt, log_every, n_steps), layout.n_out,
-                                     model.kernel_half, model.radiation_ss, model.params, waves):
-        times.append(chunk.time_s)
-        blocks.append(chunk.rows)
-        steps += chunk.steps
-        status = chunk.status
-        if on_block is not None and chunk.rows.size:
-            on_block(chunk.time_s, chunk.rows)
+    times, blocks, steps, status, interrupted = [], [], 0, STATUS_OK, False
+    try:
+        for chunk in integrate_in_chunks(model.code.integrate_steps, y, n_steps, dt, log_every,
+                                         chunk_steps(chunk_s, duration_s, dt, log_every, n_steps), layout.n_out,
+                                         model.kernel_half, model.radiation_ss, model.params, waves):
+            times.append(chunk.time_s)
+            blocks.append(chunk.rows)
+            steps += chunk.steps
+            status = chunk.status
+            if on_block is not None and chunk.rows.size:
+                on_block(chunk.time_s, chunk.rows)
+    except KeyboardInterrupt:                       # as a ship's run: what was made is returned (and logged)
+        interrupted = True
     log = np.concatenate(blocks) if blocks else np.empty((0, layout.n_out))
     traces = xr.Dataset({ch.name: ("time", log[:, k], {"units": ch.units, "long_name": ch.description})
                          for k, ch in enumerate(layout.channels)},
                         coords={"time": np.concatenate(times) if times else np.empty(0)})
     traces["time"].attrs["units"] = "s"
+    if interrupted:
+        return AcssRun(traces, "interrupted", f"run interrupted at t = {steps * dt:.3f} s")
     if status == STATUS_OK:
         return AcssRun(traces, "completed", "completed")
     return AcssRun(traces, "stopped", f"at t = {steps * dt:.3f} s: {layout.status_messages()[status]}")

@@ -4,7 +4,8 @@ Glue between a layout's compiled ``integrate_steps`` (:mod:`ses_sim.integrator`)
 run (:func:`ses_sim.run.simulate`, :func:`ses_sim.acss.simulate_acss`): the memory of a
 run is then bounded by its chunk and the kernel window, not by its duration, and the
 rows reach the log (and the caller) as each chunk ends. The records are those of one
-call over the whole run, bit for bit (``tests/test_waves.py``).
+call over the whole run, bit for bit (``tests/test_waves.py``, the ship;
+``tests/test_acss_time_domain.py``, the barge).
 """
 
 from __future__ import annotations
@@ -61,7 +62,8 @@ def integrate_in_chunks(integrate_steps: Callable, y: np.ndarray, n_steps: int, 
     ----------
     integrate_steps : the layout's compiled loop (``model.code.integrate_steps``).
     y : the state at step 0, overwritten as the run goes.
-    log_every : steps per logged sample; the last step of the run is logged too.
+    log_every : steps per logged sample; the last step of the run is logged too (a run of
+        no steps is the one sample of its start).
     steps_per_chunk : from :func:`chunk_steps`.
     kernel_half : convolution kernel at half-step lags (one zero lag: no memory).
     wave_chunk : ``(first_step, n_steps) -> columns`` of the wave table for those steps.
@@ -71,7 +73,7 @@ def integrate_in_chunks(integrate_steps: Callable, y: np.ndarray, n_steps: int, 
     rows = np.empty((steps_per_chunk // log_every + 1, n_out))
     n_done = n_logged = 0
     status = STATUS_OK
-    while n_done < n_steps and status == STATUS_OK:
+    while status == STATUS_OK and (n_done < n_steps or n_logged == 0):
         n_last = min(n_done + steps_per_chunk, n_steps)
         t_start = time.perf_counter()
         waves = wave_chunk(n_done, n_last - n_done)

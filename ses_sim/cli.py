@@ -340,6 +340,9 @@ def _cmd_run_acss(args) -> int:
         duration, dt, ramp, rate = args.duration, args.dt, args.ramp if sea.n_components else 0.0, args.log_rate
     run = run_acss(vessel, sea, duration, dt, ramp_s=ramp, initial=initial, log_path=out, log_rate_hz=rate,
                    data=(data, sha256))
+    if run.status == "interrupted":                 # Ctrl-C, as anywhere else in the CLI
+        print(f"ses-sim: interrupted: {run.message} (the log up to it: {out})", file=sys.stderr)
+        return 130
     if run.status != "completed":
         print(f"ses-sim: error: {run.message} (the log up to it: {out})", file=sys.stderr)
         return 2

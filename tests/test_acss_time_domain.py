@@ -233,43 +233,57 @@ def test_a_run_in_chunks_is_the_run_in_one_bit_for_bit(one_model):
     np.testing.assert_array_equal(chunked.time.values, whole.time.values)
 
 
-def test_air_passes_under_the_bulkhead_where_the_water_falls_below_its_edge(one):
-    """Two cushions: the aft cushion's first sloshing mode released at 0.15 lowers its water at
-    the bulkhead below the edge. Its air passes into the fore cushion by the walls' orifice law
-    (each element of the bulkhead on its side, from the logged motions and modes), and each
-    cushion's air mass changes by what leaves under its walls and what crosses the bulkhead."""
+def test_air_passes_under_the_bulkhead_only_from_the_side_that_pushes_it(one):
+    """Two cushions, the aft one's water lowered at the bulkhead below the edge (its first sloshing
+    mode at 0.13). Its air passes into the fore cushion only where its pressure exceeds the water's
+    at the edge on the fore side: with 1 % more air aft it does, by the walls' orifice law element
+    by element along the bulkhead (from the state's motions, modes and pressures); with 1 % more
+    air fore the same open gap passes none. Each cushion's air mass changes by what leaves under its
+    walls and what crosses the bulkhead."""
+    from ses_sim.model import evaluate_at
+
     two = _data(2)
     model = acss_model(two, DT)
-    assert "mdot_bulkhead_aft" in model.layout.channel_names
+    layout = model.layout
+    assert "mdot_bulkhead_aft" in layout.channel_names
     assert not [c for c in acss_model(one, DT).layout.channel_names if "bulkhead" in c]
-    run = simulate_acss(model, 3.0, initial={"mode_aft_x1y0": 0.15})
-    assert run.status == "completed", run.message
-    tr = run.traces
-    t = tr.time.values
-    across = tr.mdot_bulkhead_aft.values
-    assert across.max() > 0 and tr.bulkhead_gap_fore.max() < 0 and np.all(tr.mdot_bulkhead_fore.values == 0)
-    crossed = np.trapezoid(across, t)
-    for c, sign in (("aft", -1.0), ("fore", 1.0)):
-        mass = tr[f"air_mass_{c}"].values
-        expected = -np.trapezoid(tr[f"mdot_leak_{c}"].values, t) + sign * crossed
-        assert mass[-1] - mass[0] == pytest.approx(expected, rel=2e-3, abs=2e-3 * crossed), c
-    print(f"\n{1e3 * crossed:.1f} g of the aft cushion's {1e3 * tr.air_mass_aft.values[0]:.0f} g crossed the "
-          f"bulkhead in 3 s (widest gap {1e3 * float(tr.bulkhead_gap_aft.max()):.1f} mm)")
-    # the gaps under the bulkhead on the aft side: its edge at x = −t/2 against the water at the aft
-    # cushion's lid panels next to it
     barge = cm.AcssBarge.pinkster_1998(2)
-    on = np.flatnonzero(two.lid_cushion.values == 0)
-    x, y = two.lid_x.values[on], two.lid_y.values[on]
-    at = np.isclose(x, x.max())
     modes = [str(m) for m in two.mode.values]
-    w = (np.stack([tr[f"mode_{m}"].values for m in modes], axis=1) @ two.mode_shape.values[:, on])[:, at]
-    heave, roll, pitch = (tr[n].values[:, None] for n in ("heave", "roll", "pitch"))
-    gaps = (barge.inner_level_m - barge.draft_m + heave + y[at] * roll + barge.bulkhead_m / 2 * pitch - w)
-    np.testing.assert_allclose(tr.bulkhead_gap_aft.values, gaps.max(axis=1), atol=1e-12)
-    length = 2 * barge.inner_half_beam_m / np.unique(y.round(9)).size
-    rho = tr.air_mass_aft.values / tr.v_aft.values
-    open_gap = np.maximum(gaps, 0.0)
-    head = 1000 * 9.81 * open_gap
-    root = head / (head**2 + ORIFICE_DP_REGULARISATION_PA**2) ** 0.25
-    flow = 0.61 * (open_gap * length * np.sqrt(2 / rho[:, None]) * root).sum(axis=1)
-    np.testing.assert_allclose(across, rho * flow, rtol=1e-9, atol=1e-12 * across.max())
+    outs = {}
+    for more in ("aft", "fore"):
+        y = model.initial_state({"mode_aft_x1y0": 0.13})
+        y[layout.state(f"air_mass_{more}")] *= 1.01
+        dy, o = evaluate_at(model, y)
+        out = {ch: o[layout.out(ch)] for ch in layout.channel_names}
+        outs[more] = out
+        for c, other in (("aft", "fore"), ("fore", "aft")):
+            assert dy[layout.state(f"air_mass_{c}")] == pytest.approx(
+                -out[f"mdot_leak_{c}"] - out[f"mdot_bulkhead_{c}"] + out[f"mdot_bulkhead_{other}"], rel=1e-12, abs=1e-15)
+        # the gaps under the bulkhead on each side: its edge at x = ∓t/2 against the water at the lid
+        # panels next to it, the elements paired across by y
+        q = np.array([y[layout.state(f"mode_{m}")] for m in modes])
+        heave, roll, pitch = (y[layout.state(n)] for n in ("heave", "roll", "pitch"))
+        gaps = {}
+        for k, (side, x_wall) in enumerate((("aft", -barge.bulkhead_m / 2), ("fore", barge.bulkhead_m / 2))):
+            on = np.flatnonzero(two.lid_cushion.values == k)
+            x = two.lid_x.values[on]
+            at = on[np.isclose(x, x.max() if side == "aft" else x.min())]
+            at = at[np.argsort(two.lid_y.values[at])]
+            w = q @ two.mode_shape.values[:, at]
+            gaps[side] = barge.inner_level_m - barge.draft_m + heave + two.lid_y.values[at] * roll - x_wall * pitch - w
+        assert out["bulkhead_gap_aft"] == pytest.approx(gaps["aft"].max(), abs=1e-12) and out["bulkhead_gap_aft"] > 0
+        assert out["bulkhead_gap_fore"] == pytest.approx(gaps["fore"].max(), abs=1e-12) and out["bulkhead_gap_fore"] < 0
+        length = 2 * barge.inner_half_beam_m / gaps["aft"].size
+        rho = y[layout.state("air_mass_aft")] / out["v_aft"]
+        dp = out["p_aft"] - out["p_fore"] + 1000 * 9.81 * np.minimum(gaps["fore"], 0.0)
+        passing = (gaps["aft"] > 0) & (dp > 0)
+        head = np.where(passing, dp, 0.0)
+        root = head / (head**2 + ORIFICE_DP_REGULARISATION_PA**2) ** 0.25
+        flow = 0.61 * np.sum(np.where(passing, gaps["aft"], 0.0) * length * np.sqrt(2 / rho) * root)
+        assert out["mdot_bulkhead_aft"] == pytest.approx(rho * flow, rel=1e-9, abs=1e-15)
+        assert out["mdot_bulkhead_fore"] == 0.0
+    assert outs["aft"]["mdot_bulkhead_aft"] > 0 and outs["aft"]["p_aft"] > outs["aft"]["p_fore"]
+    assert outs["fore"]["mdot_bulkhead_aft"] == 0.0 and outs["fore"]["p_fore"] > outs["fore"]["p_aft"]
+    print(f"\nmore air aft: {1e3 * outs['aft']['mdot_bulkhead_aft']:.1f} g/s cross the bulkhead "
+          f"(p_aft − p_fore {outs['aft']['p_aft'] - outs['aft']['p_fore']:.0f} Pa, widest gap "
+          f"{1e3 * outs['aft']['bulkhead_gap_aft']:.1f} mm); more air fore: none")

@@ -230,3 +230,27 @@ def test_a_barge_run_failing_half_way_keeps_the_log_it_wrote(tmp_path, monkeypat
     assert len(written) == 2 and 0.0 < float(log.time.values[-1]) <= written[-1] + 1e-9
     assert log.heave.size == log.time.size and "status" not in read_metadata(tmp_path / "b.mcap")
     assert not list(tmp_path.glob("*partial*"))
+
+
+def test_an_interrupted_barge_run_closes_its_log_as_a_ship_s(tmp_path, monkeypatch):
+    """Ctrl-C after two chunks: the run returns "interrupted" with its traces so far, and its log is
+    closed at the path with those chunks and the status."""
+    from ses_sim import acss
+    from ses_sim.acss import run_acss
+    from ses_sim.waves import regular
+
+    written = []
+    write_block = acss.AcssLogWriter.write_block
+
+    def interrupted(self, time_s, rows):
+        if len(written) == 2:
+            raise KeyboardInterrupt
+        written.append(float(time_s[-1]))
+        write_block(self, time_s, rows)
+
+    monkeypatch.setattr(acss.AcssLogWriter, "write_block", interrupted)
+    run = run_acss(load_acss("acss-barge"), regular(0.002, 2 * np.pi / 4.3), 40.0, 0.01, log_path=tmp_path / "b.mcap")
+    assert run.status == "interrupted" and "interrupted at t =" in run.message
+    log = read_log(tmp_path / "b.mcap")                     # closed: no warning of a cut file
+    assert float(log.time.values[-1]) == pytest.approx(written[-1]) and log.time.size == round(written[-1] / 0.01) + 1
+    assert read_metadata(tmp_path / "b.mcap")["status"]["status"] == "interrupted"

@@ -16,8 +16,9 @@ wall's vertical motion there. Where it is positive, air leaves through it as thr
 an orifice (``c_d``) driven by the head of water the air has pushed below the edge,
 ``ρ_w g · gap`` (the water outside stands at the edge at the inner surface's pressure
 less that head). Otherwise the air mass stays what it was at rest (docs/model.md,
-"Cushion modes"). Under a midship bulkhead between two cushions the same law passes the
-air of the cushion whose water falls below the bulkhead's edge into the other.
+"Cushion modes"). Under a midship bulkhead between two cushions the air of the cushion
+whose water falls below the bulkhead's edge passes into the other where its pressure
+exceeds the water's at the edge on the other side (:func:`bulkhead_flow`).
 """
 
 from __future__ import annotations
@@ -78,6 +79,38 @@ def wall_leakage(P, walls: int, n_edge: float, positions, c_d: float, rho_g_wate
 
 
 @kernel
+def bulkhead_flow(P, own: int, n_edge: float, positions, c_d: float, rho_g_water: float,
+                  p_own: float, p_other: float, rho: float) -> tuple[float, float, float, float]:
+    """Air passing under the bulkhead from this cushion into the other.
+
+    ``P[own:]`` holds the bulkhead's elements on this side, then on the other, paired
+    element by element (the same y), each as :func:`wall_gaps` gives them. Where this side's
+    gap is open, its air meets the water under the edge; it passes if its pressure exceeds
+    that water's at the edge on the other side, ``p_other + ρ_w g · depth of the edge below
+    the other water`` (or the other air's, where that gap is open too), as an orifice of
+    this side's gap. Returns the open area [m²], this side's widest gap [m], the volume
+    flow [m³/s] and the mass flow [kg/s] (at this cushion's density ``rho``).
+    """
+    n = len(positions)
+    m = int(n_edge)
+    other = own + 2 * m + m * n
+    area = 0.0
+    q = 0.0
+    widest = -np.inf
+    for i in range(m):
+        gap = P[own + i] + row_dot(P, own + m + i * n, positions)
+        widest = max(widest, gap)
+        if gap > 0.0:
+            gap_other = P[other + i] + row_dot(P, other + m + i * n, positions)
+            dp = p_own - p_other + rho_g_water * min(gap_other, 0.0)
+            if dp > 0.0:
+                element = gap * P[own + m + m * n + i]
+                area += element
+                q += orifice_flow(c_d, element, dp, rho)
+    return area, widest, q, rho * q
+
+
+@kernel
 def pressure_force(pressure_change: float, volume_change: float) -> float:
     """Generalized force [N, N m] of a pressure change on a DOF that changes the volume by ``volume_change``."""
     return pressure_change * volume_change
@@ -104,11 +137,12 @@ class ClosedCushion(Subsystem):
         self.c_d = c_d
         self.dofs = tuple(str(d) for d in data.radiating_dof.values)
         self.gap_rest, self.gap_matrix, self.edge_length = wall_gaps(data, cushion)
-        # the bulkhead's side of this cushion, and the cushion its air passes to
+        # the bulkhead's side of this cushion, the cushion its air passes to, and that one's side
         bulkhead = wall_gaps(data, cushion, "bulkhead")
         others = [str(c) for c in data.cushion.values if str(c) != cushion]
         self.neighbour = others[0] if bulkhead[0].size and len(others) == 1 else None
         self.bulkhead = bulkhead if self.neighbour is not None else None
+        self.bulkhead_other = None if self.neighbour is None else wall_gaps(data, self.neighbour, "bulkhead")
         self.volume_change = data["air_volume_change"].sel(cushion=cushion).values.astype(float)
         self.v_rest = float(data["cushion_volume"].sel(cushion=cushion))
         self.p_ambient = float(data.attrs["barge_p_atm_pa"])
@@ -141,7 +175,9 @@ class ClosedCushion(Subsystem):
                 "walls": np.concatenate([self.gap_rest, self.gap_matrix.ravel(), self.edge_length]),
                 **({} if self.bulkhead is None else {
                     "n_bulkhead": float(self.bulkhead[0].size),
-                    "bulkhead": np.concatenate([self.bulkhead[0], self.bulkhead[1].ravel(), self.bulkhead[2]])})}
+                    # this side's elements, then the other side's
+                    "bulkhead": np.concatenate([np.concatenate([rest, matrix.ravel(), length]) for rest, matrix, length
+                                                in (self.bulkhead, self.bulkhead_other)])})}
 
     def _moving(self) -> list[tuple[str, float]]:
         """The DOFs that change this cushion's volume, with their volume change [m³ per unit]."""
@@ -157,9 +193,9 @@ class ClosedCushion(Subsystem):
                      (self._signal("leak_area"), self._signal("wall_gap"), self._signal("q_leak"),
                       self._signal("mdot_leak")))]
         if self.bulkhead is not None:
-            # the same orifice law, into the other cushion
-            out.append(Stage(wall_leakage, ("P@bulkhead", "p.n_bulkhead", positions, "p.c_d", "p.rho_g_water",
-                                            self._signal("rho")),
+            out.append(Stage(bulkhead_flow, ("P@bulkhead", "p.n_bulkhead", positions, "p.c_d",
+                                             "p.rho_g_water", self._signal("p"), f"p_{self.neighbour}",
+                                             self._signal("rho")),
                              (self._signal("bulkhead_area"), self._signal("bulkhead_gap"),
                               self._signal("q_bulkhead"), self._signal("mdot_bulkhead"))))
         for d, _ in self._moving():
@@ -235,6 +271,8 @@ def wall_gaps(data: xr.Dataset, cushion: str, walls: str = "outer") -> tuple[np.
         if np.isclose(abs(edge), b):
             row = np.isclose(y, y.min() if edge == y0 else y.max())
             elements += [(on[i], x[i], edge, (x1 - x0) / n_x) for i in np.flatnonzero(row)]
+    if walls == "bulkhead":                         # by y: the two sides' elements pair
+        elements.sort(key=lambda e: e[2])
     dofs = [str(d) for d in data.radiating_dof.values]
     modes = [str(m) for m in data.mode.values] if "mode" in data.dims else []
     shape = data.mode_shape.values if modes else None
