@@ -75,8 +75,12 @@ def raos(vessels: dict, omega_e: np.ndarray) -> dict:
                               "at_max_difference": float(omega_e[diff.argmax()])}
     modes = {}
     for k, v in vessels.items():
-        found = [lam for lam, _ in natural_modes(v) if 5 < abs(lam.imag) < 10 and -lam.real / abs(lam) < 0.3]
-        modes[k] = {"omega_rad_s": abs(found[0].imag), "zeta": -found[0].real / abs(found[0])}
+        # the lightly damped eigenvalue nearest the cushion-pressure RAO's peak in the mode band
+        # (a model's water states add eigenvalues of their own in the band)
+        peak = summary["p_cushion"][k]["at_mode_band"]
+        found = [lam for lam, _ in natural_modes(v) if 5 < abs(lam.imag) < 12 and -lam.real / abs(lam) < 0.3]
+        lam = min(found, key=lambda z: abs(abs(z.imag) - peak))
+        modes[k] = {"omega_rad_s": abs(lam.imag), "zeta": -lam.real / abs(lam)}
     return {"omega_e": omega_e.tolist(), "curves": {k: {ch: np.abs(v).tolist() for ch, v in c.items()}
                                                      for k, c in out.items()},
             "summary": summary, "cushion_mode": modes}

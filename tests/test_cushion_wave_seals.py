@@ -35,7 +35,7 @@ from ses_sim.subsystems.cushion_waves import DEFAULT_BAND, FIT_TOLERANCE, end_fi
 G = 9.81
 ENDS = ("bow_seal", "stern_seal")
 SEAL_CHANNELS = ("gap_bow", "bow_immersion", "q_leak_bow", "gap_stern", "bag_contact_length", "f_seal_heave",
-                 "f_seal_pitch", "q_leak_stern", "wet_deck_clearance", "p_cushion", "f_cushion_heave")
+                 "f_seal_pitch", "q_leak_stern", "wet_deck_clearance", "v_cushion", "p_cushion", "f_cushion_heave")
 
 
 @pytest.fixture(scope="module")
@@ -87,22 +87,34 @@ def test_the_seals_and_the_deck_see_the_end_elevations_and_the_keels_do_not(ship
                   for end in ENDS}
     for idx in end_states.values():
         y_on[idx] = rng.normal(scale=5e3, size=len(idx))
-    row = {"wave_bow_seal": 0.11, "wave_stern_seal": -0.07, "wave_cg": 0.02, "wave_hull_fwd_end": 0.05,
-           "wave_hull_aft_end": -0.03}
-    dy_on, o_on = evaluate_at(m_on, y_on, row)
-    zeta = {end: o_on[lay_on.out(f"cushion_wave_{end}")] for end in ENDS}
+    others = {"wave_cg": 0.02, "wave_hull_fwd_end": 0.05, "wave_hull_aft_end": -0.03}
+    _, o_on = evaluate_at(m_on, y_on, others)
+    zeta = {end: o_on[lay_on.out(f"cushion_wave_{end}")] for end in ENDS}   # the states', whatever the sea
     for end in ENDS:
         assert zeta[end] == pytest.approx(np.dot(fits[end].c, y_on[end_states[end]]), rel=1e-12)
         assert abs(zeta[end]) > 0.01                              # the case moves the water by centimetres
-    # the same state with the end elevations put into the incident wave at the seals
-    _, o_shifted = evaluate_at(m_strip, y_strip, {**row, "wave_bow_seal": row["wave_bow_seal"] + zeta["bow_seal"],
-                                                  "wave_stern_seal": row["wave_stern_seal"] + zeta["stern_seal"]})
-    _, o_strip = evaluate_at(m_strip, y_strip, row)
-    for ch in SEAL_CHANNELS:
-        assert o_on[lay_on.out(ch)] == o_shifted[lay_strip.out(ch)], ch
-    assert o_on[lay_on.out("gap_bow")] != o_strip[lay_strip.out("gap_bow")]
-    for ch in ("keel_immersion_bow_seal", "keel_immersion_stern_seal", "wave_bow_seal", "wave_stern_seal"):
-        assert o_on[lay_on.out(ch)] == o_strip[lay_strip.out(ch)], ch
+    # two seas, by the water they make at the seals with the end elevations: the fingers clear of the
+    # water and the deck's aft end the nearest it; the fingers immersed (bent back: the footprint's
+    # strip) and the deck's bow end the nearest
+    for bow, stern, immersed, deck_end in ((-0.3, 0.6, False, "stern"), (0.45, -0.3, True, "bow")):
+        row = {"wave_bow_seal": bow - zeta["bow_seal"], "wave_stern_seal": stern - zeta["stern_seal"], **others}
+        dy_on, o_on = evaluate_at(m_on, y_on, row)
+        # the same state with the end elevations put into the incident wave at the seals
+        shifted = {**row, "wave_bow_seal": row["wave_bow_seal"] + zeta["bow_seal"],
+                   "wave_stern_seal": row["wave_stern_seal"] + zeta["stern_seal"]}
+        _, o_shifted = evaluate_at(m_strip, y_strip, shifted)
+        _, o_strip = evaluate_at(m_strip, y_strip, row)
+        assert (o_on[lay_on.out("bow_immersion")] > 0) == immersed
+        # which end of the deck is the nearest the water: moving the other end's water changes nothing
+        other = "wave_stern_seal" if deck_end == "bow" else "wave_bow_seal"
+        _, o_moved = evaluate_at(m_strip, y_strip, {**shifted, other: shifted[other] - 0.01})
+        assert o_moved[lay_strip.out("wet_deck_clearance")] == o_shifted[lay_strip.out("wet_deck_clearance")]
+        for ch in SEAL_CHANNELS:
+            assert o_on[lay_on.out(ch)] == o_shifted[lay_strip.out(ch)], (ch, deck_end)
+        assert any(o_on[lay_on.out(ch)] != o_strip[lay_strip.out(ch)] for ch in ("gap_stern", "bag_contact_length"))
+        assert o_on[lay_on.out("wet_deck_clearance")] != o_strip[lay_strip.out("wet_deck_clearance")]
+        for ch in ("keel_immersion_bow_seal", "keel_immersion_stern_seal", "wave_bow_seal", "wave_stern_seal"):
+            assert o_on[lay_on.out(ch)] == o_strip[lay_strip.out(ch)], ch
     # the end states: ẋ = A x + B (p_c − p_c0), each block with its own fit
     dp = o_on[lay_on.out("p_cushion")] - m_on.param("cushion_waves.p_ref")
     for end in ENDS:
