@@ -204,6 +204,21 @@ def side_by_side(log_path: str, baseline: str, duration_s: float) -> dict:
 
         out["statistics_s"] = min(timed(statistics) for _ in range(ROUNDS))
 
+        # the floor of the logging phase on this disk: the default writer's file, its bytes
+        # alone written again in the writer's 1 MB chunks, each flushed to the OS as it does
+        default_file = paths[next(label for label in cases if "(default)" in label)]
+        data = default_file.read_bytes()
+
+        def raw_write() -> None:
+            with open(tmp / "raw.bin", "wb") as f:
+                for k in range(0, len(data), 1 << 20):
+                    f.write(data[k : k + (1 << 20)])
+                    f.flush()
+
+        out["raw_write_s"] = min(timed(raw_write) for _ in range(ROUNDS))
+        out["raw_write_mb"] = len(data) / 1e6
+        del data
+
         # every channel, the seal outlines and the poses, their attributes and times, bit for bit (not the
         # diagnostics: they hold the writer's own wall time)
         def read(path: Path):
@@ -296,6 +311,10 @@ def render(r: dict) -> str:
         "",
         f"The run's summary statistics (`summary.RunningStatistics.update`), which the run counts in its logging "
         f"phase, take {ab['statistics_s']:.2f} s on the same rows and blocks.",
+        "",
+        f"The floor of the logging phase on this disk: the default writer's {ab['raw_write_mb']:.0f} MB written "
+        f"again as bare bytes, in the writer's 1 MB pieces, each flushed, take {ab['raw_write_s']:.2f} s "
+        "(before any record is built or compressed).",
         "",
         f"Wave table: {table['chunks']} chunks of {table['chunk_steps']} steps spread over the run "
         f"({table['n_components']} components, {table['columns']} columns, the run's excitation): "
