@@ -201,8 +201,10 @@ def kernel_x4_fn(case: Case, n_start: int, n_seg: int) -> Callable[[], float]:
     P = case.inputs.params
     off = layout.parameter_offsets
     table = off["hydrostatics.table"][0]
-    columns = np.array([layout.wave_column[t.name] for t in layout.wave_terms if t.name.startswith(STATION_WAVE)],
-                       dtype=np.int64)
+    # the subsystem's own terms, as the generated code takes them (a station at a hull end shares the
+    # end's column, so the layout's list of distinct terms has one station fewer)
+    columns = np.array([layout.wave_column[t.name] for t in layout.subsystem("hydrostatics").wave_terms()
+                        if t.name.startswith(STATION_WAVE)], dtype=np.int64)
     y, _, _ = warm_start(case.inputs, n_start)
     heave, pitch = y[layout.state("heave")], y[layout.state("pitch")]
     z3, z5 = P[off["rigid_body.z3_eq"][0]] + heave, P[off["rigid_body.z5_eq"][0]] + pitch
@@ -261,6 +263,12 @@ def child_long(out_path: Path, restoring: str, stations: str, duration_s: str, l
     t_import = time.perf_counter() - _T_START
     duration = float(duration_s)
     vessel = case_vessel(restoring, int(stations))
+    if restoring == "linear":
+        # the linear hull model's keel leaves the water at t = 1610 s in this sea, which stops a run by
+        # default; the benchmark measures the cost of the whole record (as bench_long)
+        from ses_sim.config import with_value
+
+        vessel = with_value(vessel, "hull.keel_emergence", "report", "bench")
     options = RunOptions(duration_s=duration, progress=False, keep_traces=False)
     t1 = time.perf_counter()
     sea = three_hour_sea(vessel, duration)
