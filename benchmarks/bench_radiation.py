@@ -84,6 +84,9 @@ def _vessel(radiation: str, speed_kn: float = SPEED_KN):
     d = copy.deepcopy(d)
     d["hydro"]["radiation"] = radiation
     d["operation"]["speed_kn"] = speed_kn
+    # the linear hull model's keel leaves the water at t = 1610 s in the default sea, which stops
+    # a run by default; the benchmark measures the cost of whole records (as bench_long)
+    d["hull"]["keel_emergence"] = "report"
     path = str(resources.files("ses_sim.vessels") / f"{VESSEL}.toml")
     return vessel_from_dict(d, source=f"{VESSEL}-{radiation}-{speed_kn:g}kn", source_path=path)
 
@@ -173,6 +176,7 @@ def measure_build(speeds_kn: tuple[float, ...], repeats: int) -> dict:
     from ses_sim.equilibrium import solve_equilibrium
     from ses_sim.hull import (
         DOFS,
+        FIT_MAX_ORDER,
         kernel_at_half_steps,
         load_hull_hydrodynamics,
         radiation_system_matrix,
@@ -192,7 +196,7 @@ def measure_build(speeds_kn: tuple[float, ...], repeats: int) -> dict:
         t_fit, matrix = best_of(lambda d=data, tol=tol: radiation_system_matrix(d, tol), repeats)
         with warnings.catch_warnings():  # radiation_system_matrix silences the same warning
             warnings.simplefilter("ignore", RuntimeWarning)
-            fit = fit_radiation(data, dofs=DOFS, tolerance=tol)
+            fit = fit_radiation(data, dofs=DOFS, tolerance=tol, max_order=FIT_MAX_ORDER)  # as the run fits it
         err = fit.errors()
         p = fit.passivity
         out[f"{kn:g}"] = {
@@ -333,7 +337,7 @@ def child_long(out_path: str, duration: str, repeats: str) -> None:
             return r
         return wrapper
 
-    for name in ("solve_equilibrium", "load_hull_hydrodynamics", "attach_hydrodynamics", "wave_table"):
+    for name in ("equilibrium_of", "load_hull_hydrodynamics", "attach_hydrodynamics", "wave_table"):
         setattr(run_mod, name, timed(name, getattr(run_mod, name)))
     t0 = time.perf_counter()
     sea = _sea(v, duration_s)
@@ -346,6 +350,8 @@ def child_long(out_path: str, duration: str, repeats: str) -> None:
         t0 = time.perf_counter()
         r = run_mod.simulate(v, sea, opts)
         wall = time.perf_counter() - t0
+        if r.status != "completed":
+            raise RuntimeError(f"the long run did not complete: {r.message}")
         run = {"simulate_wall_s": wall, "setup_s": r.timings["setup"], "integration_s": r.timings["integration"],
                "logging_s": r.timings["logging"], "phases_s": dict(phases),
                "setup_other_s": r.timings["setup"] - sum(phases.values())}
@@ -357,7 +363,7 @@ def child_long(out_path: str, duration: str, repeats: str) -> None:
     from ses_sim.hydro.forward_speed import apply_forward_speed
     from ses_sim.hull import load_hull_hydrodynamics, radiation_system_matrix
 
-    eq = run_mod.solve_equilibrium(run_mod.assemble(v))
+    eq = run_mod.equilibrium_of(v)
     data = apply_forward_speed(load_hull_hydrodynamics(v, eq).data, v.speed_m_s)
     fit_1, _ = best_of(lambda: radiation_system_matrix(data, v.hydro.state_space_tolerance), 3)
     Path(out_path).write_text(json.dumps({
@@ -381,7 +387,7 @@ def measure_long(duration_s: float, repeats: int) -> dict:
     # number of steps (the sea has the same component count); the fit does not
     f = THREE_HOURS_S / duration_s
     ph = r["phases_s"]
-    scaled_setup = (ph["solve_equilibrium"] + ph["load_hull_hydrodynamics"] + ph["attach_hydrodynamics"]
+    scaled_setup = (ph["equilibrium_of"] + ph["load_hull_hydrodynamics"] + ph["attach_hydrodynamics"]
                     + f * ph["wave_table"] + f * r["setup_other_s"])
     r["three_hours"] = {
         "measured": duration_s >= THREE_HOURS_S,
@@ -531,11 +537,11 @@ def render(res: dict) -> str:
         "",
         "| phase | wall [s] |",
         "|---|---|",
-        f"| equilibrium | {lo['phases_s']['solve_equilibrium']:.3f} |",
+        f"| equilibrium | {lo['phases_s']['equilibrium_of']:.3f} |",
         f"| hydro file | {lo['phases_s']['load_hull_hydrodynamics']:.3f} |",
         f"| hydrodynamics + state-space fit (`attach_hydrodynamics`) | {th['fit_s']:.2f} |",
         f"| wave table ({th['wave_table_mb']:.0f} MB) | {th['wave_table_s']:.2f} |",
-        f"| rest of setup (arrays) | {th['setup_s'] - th['fit_s'] - th['wave_table_s'] - lo['phases_s']['solve_equilibrium'] - lo['phases_s']['load_hull_hydrodynamics']:.2f} |",
+        f"| rest of setup (arrays) | {th['setup_s'] - th['fit_s'] - th['wave_table_s'] - lo['phases_s']['equilibrium_of'] - lo['phases_s']['load_hull_hydrodynamics']:.2f} |",
         f"| **setup** | **{th['setup_s']:.2f}** |",
         f"| **integration** ({lo['us_per_step']:.2f} µs/step) | **{th['integration_s']:.2f}** |",
         f"| **setup + integration** | **{th['total_s']:.2f}** |",
