@@ -44,11 +44,10 @@ from .hydro.kernels import ogilvie_check, retardation_kernels
 from .hydro.matrix_fit import MATRIX_FIT_ADDED_MASS_TOLERANCE, MATRIX_FIT_TOLERANCE, fit_memory_matrix
 from .integrator import STATUS_OK
 from .mcap_log import LogWriter
-from .run import BREAKING_STEEPNESS, package_versions
+from .run import BREAKING_STEEPNESS, package_versions, wave_chunk
 from .subsystems.closed_cushion import WALL_C_D, ClosedCushion
 from .subsystems.generalized_body import GeneralizedBody, dof_states
 from .waves import WaveComponents, calm, column_coefficients, sea_from_record, sea_record, wavenumber
-from .waves.table import wave_table
 
 LOG = logging.getLogger(__name__)
 
@@ -218,8 +217,7 @@ def simulate_acss(model: AcssModel, duration_s: float, *, sea: WaveComponents | 
     coefficients = column_coefficients(sea, layout.wave_terms, excitation)
 
     def waves(first: int, n: int) -> np.ndarray:
-        return wave_table(sea, 0.0, dt, n, layout.wave_terms, excitation, ramp_s, first_step=first,
-                          coefficients=coefficients).columns
+        return wave_chunk(None, sea, 0.0, dt, first, n, layout.wave_terms, excitation, ramp_s, coefficients)
 
     times, blocks, steps, status, interrupted = [], [], 0, STATUS_OK, False
     try:

@@ -246,7 +246,7 @@ def simulate(
     try:
         chunks = integrate_in_chunks(
             integrate_steps, y, n_steps, dt, log_every, steps_per_chunk, layout.n_out, kernel_half, radiation_ss,
-            model.params, lambda first, n: _wave_chunk(table_key, sea, speed, dt, first, n, layout.wave_terms,
+            model.params, lambda first, n: wave_chunk(table_key, sea, speed, dt, first, n, layout.wave_terms,
                                                        excitation, options.ramp_s, coefficients))
         for chunk in chunks:
             t_logging = _time.perf_counter()
@@ -324,7 +324,7 @@ def _table_key(sea: WaveComponents, speed_m_s: float, dt_s: float, coefficients:
     return h.digest()
 
 
-def _wave_chunk(key: bytes | None, sea: WaveComponents, speed_m_s: float, dt_s: float, first_step: int,
+def wave_chunk(key: bytes | None, sea: WaveComponents, speed_m_s: float, dt_s: float, first_step: int,
                 n_steps: int, terms, excitation: np.ndarray | None, ramp_s: float,
                 coefficients: np.ndarray) -> np.ndarray:
     """The columns of :func:`ses_sim.waves.wave_table` for one chunk of a run, kept by ``key`` (None: not kept).

@@ -52,6 +52,13 @@ def cushion_air(v_rest: float, P, offset: int, positions, air_mass: float, p_amb
 
 
 @kernel
+def element_gap(P, elements: int, m: int, i: int, positions) -> float:
+    """Gap [m] of element ``i`` of the ``m`` packed at ``P[elements:]`` (:func:`wall_gaps`: the rest
+    gaps, the rows of ``∂gap/∂q``, the lengths) at DOF positions ``positions``."""
+    return P[elements + i] + row_dot(P, elements + m + i * len(positions), positions)
+
+
+@kernel
 def wall_leakage(P, walls: int, n_edge: float, positions, c_d: float, rho_g_water: float,
                  rho: float) -> tuple[float, float, float, float]:
     """Air leaking under the walls of one cushion.
@@ -69,7 +76,7 @@ def wall_leakage(P, walls: int, n_edge: float, positions, c_d: float, rho_g_wate
     q = 0.0
     widest = -np.inf
     for i in range(m):
-        gap = P[walls + i] + row_dot(P, walls + m + i * n, positions)
+        gap = element_gap(P, walls, m, i, positions)
         widest = max(widest, gap)
         if gap > 0.0:
             element = gap * P[walls + m + m * n + i]
@@ -98,10 +105,10 @@ def bulkhead_flow(P, own: int, n_edge: float, positions, c_d: float, rho_g_water
     q = 0.0
     widest = -np.inf
     for i in range(m):
-        gap = P[own + i] + row_dot(P, own + m + i * n, positions)
+        gap = element_gap(P, own, m, i, positions)
         widest = max(widest, gap)
         if gap > 0.0:
-            gap_other = P[other + i] + row_dot(P, other + m + i * n, positions)
+            gap_other = element_gap(P, other, m, i, positions)
             dp = p_own - p_other + rho_g_water * min(gap_other, 0.0)
             if dp > 0.0:
                 element = gap * P[own + m + m * n + i]
