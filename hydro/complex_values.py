@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 
 def split_complex(ds: xr.Dataset) -> xr.Dataset:
     """Each complex variable as real and imaginary parts along a ``complex`` dim (``re``, ``im``)."""
+    import xarray as xr
+
     # one Dataset built at once: assigning the variables one by one re-aligns the whole set
     # each time (0.7 s for an RAO set's 600 variables, against 2 ms)
     variables = {}
@@ -23,6 +29,8 @@ def split_complex(ds: xr.Dataset) -> xr.Dataset:
 
 def merge_complex(ds: xr.Dataset) -> xr.Dataset:
     """The inverse of :func:`split_complex`."""
+    import xarray as xr
+
     if "complex" not in ds.dims:
         return ds
     variables = {}

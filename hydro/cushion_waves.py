@@ -22,12 +22,16 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
 from scipy.special import exp1, sici
 
 from .complex_values import split_complex
 from .vector_fitting import basis, constrained_lstsq, realize, stabilize, upper_poles, weighted_rows
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 log = logging.getLogger(__name__)
 
@@ -634,6 +638,8 @@ def cushion_wave_dataset(omega_e_rad_s, speeds_m_s, x_aft_m: float, x_fwd_m: flo
         ``quasi_static_volume`` L/(ρg), ``steady_volume`` (ω = 0 at each speed),
         ``tau`` = Uω/g, ``power_earth`` and ``power_cushion`` [W/m/Pa²] (NaN at ω = 0).
     """
+    import xarray as xr
+
     length = _check_strip(x_aft_m, x_fwd_m)
     w = np.atleast_1d(np.asarray(omega_e_rad_s, float))
     u = np.atleast_1d(np.asarray(speeds_m_s, float))

@@ -37,6 +37,7 @@ import numpy as np
 
 from . import integrator
 from .paths import cache_dir  # noqa: F401  (part of this module's interface)
+from .paths import file_hash
 from .subsystem import Channel, Contribution, Limit, Stage, State, Subsystem, WaveTerm
 
 logger = logging.getLogger(__name__)
@@ -353,17 +354,6 @@ def _integrator_source() -> str:
 
 
 # --- the compile cache -------------------------------------------------------------
-#: each source file's hash as this process first read it: the code it runs is the code
-#: it imported, so a file edited on disk later must not rename what this process compiles
-_FILE_HASHES: dict[Path, bytes] = {}
-
-
-def _file_hash(path: Path) -> bytes:
-    if path not in _FILE_HASHES:
-        _FILE_HASHES[path] = hashlib.sha256(path.read_bytes()).digest()
-    return _FILE_HASHES[path]
-
-
 def source_digest(layout: Layout, text: str | None = None) -> str:
     """Hash of a layout's generated module and of every source it depends on (as this process loaded them).
 
@@ -381,7 +371,7 @@ def source_digest(layout: Layout, text: str | None = None) -> str:
             files.update(_kernel_files(getattr(st.kernel, "py_func", st.kernel)))
     for f in sorted(files):
         h.update(str(f.name).encode())
-        h.update(_file_hash(f))
+        h.update(file_hash(f))
     return h.hexdigest()[:20]
 
 

@@ -25,13 +25,14 @@ the equilibrium heave (3 mm for ``ses35``), which this model neglects.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
 
 from .errors import EquilibriumError
 from .model import CraftModel, evaluate_at
+from .paths import code_digest, load_arrays, store_arrays
 from .subsystem import EquilibriumTrial
 
 
@@ -99,14 +100,16 @@ _SOLVED: dict[tuple[str, str, bytes], Equilibrium] = {}
 
 
 def equilibrium_of(vessel) -> Equilibrium:
-    """``solve_equilibrium(assemble(vessel))``, solved once per configuration in this process.
+    """``solve_equilibrium(assemble(vessel))``, solved once per configuration, kept in this process and on disk.
 
     Keyed by the resolved vessel TOML, the source digest of its layout (the generated
     right-hand side, which names every subsystem, registered ones included, and the
     code it runs) and the packed parameters (which a registered subsystem may take
     from elsewhere than the vessel file), so that the cases of a study that differ
-    only in the sea or the run options share one equilibrium. Each caller gets its
-    own copy: nothing it changes reaches the next.
+    only in the sea or the run options share one equilibrium; on disk also by
+    :func:`ses_sim.paths.code_digest` (the solver's library among it), so that a fresh
+    process loads the numbers an earlier one solved. Each caller gets its own copy:
+    nothing it changes reaches the next.
     """
     from .assembly import source_digest
     from .config import resolved_toml
@@ -115,8 +118,26 @@ def equilibrium_of(vessel) -> Equilibrium:
     model = assemble(vessel)
     key = (resolved_toml(vessel), source_digest(model.layout), model.params.tobytes())
     if key not in _SOLVED:
-        _SOLVED[key] = solve_equilibrium(model)
+        _SOLVED[key] = _solved_or_kept(model, key)
     return _SOLVED[key].copy()
+
+
+def _solved_or_kept(model: CraftModel, key: tuple[str, str, bytes]) -> Equilibrium:
+    """:func:`solve_equilibrium`, or the equilibrium a process solved before for this key (from the cache)."""
+    h = hashlib.sha256(repr(key[:2]).encode())
+    h.update(key[2])
+    h.update(code_digest().encode())
+    name = h.hexdigest()[:24]
+    kept = load_arrays("equilibria", name)
+    if kept is not None and kept["params"].shape == model.params.shape:
+        return Equilibrium(dict(zip(kept["names"].tolist(), kept["values"].tolist())), kept["rest_state"],
+                           kept["outputs"], kept["residual"],
+                           CraftModel(model.vessel, model.layout, kept["params"], model._code))
+    eq = solve_equilibrium(model)
+    store_arrays("equilibria", name, {"names": np.array(list(eq.unknowns)), "values": np.array(list(eq.unknowns.values())),
+                                      "rest_state": eq.rest_state, "outputs": eq.outputs, "residual": eq.residual,
+                                      "params": eq.model.params})
+    return eq
 
 
 def _trial(model: CraftModel, values: dict[str, float]) -> tuple[CraftModel, EquilibriumTrial, np.ndarray]:
@@ -152,6 +173,8 @@ def solve_equilibrium(model: CraftModel) -> Equilibrium:
         dy, _ = evaluate_at(trial_model, y)
         rates = {st.name: float(dy[i]) for i, st in enumerate(layout.states)}
         return np.array([r for sub in layout.subsystems for r in sub.residuals(trial, rates)])
+
+    from scipy import optimize  # here: an equilibrium kept on disk needs no solver
 
     x0 = np.array([u.guess for u in unknowns]) / scale
     sol = optimize.least_squares(residual, x0, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)

@@ -13,25 +13,26 @@ from __future__ import annotations
 
 import hashlib
 import logging
-import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
-import xarray as xr
 
-from .config import Vessel
+from .config import Vessel, resolved_toml
 from .equilibrium import Equilibrium
 from .errors import HydroDataError
 from .hull_geometry import hull_extent, section_table
-from .hydro.dataset import load_hydro
 from .hydro.geometry import froude_krylov_long_wave
 from .hydro.geometry import hydrostatics as table_hydrostatics
 from .model import CraftModel
+from .paths import code_digest, load_arrays, store_arrays
 from .subsystems.radiation import bandwidth as radiation_bandwidth
 from .subsystems.rigid_body import rigid_body_mass_matrix
 from .waves import WaveComponents
+
+if TYPE_CHECKING:  # xarray is imported where the data are read: a run set up from the cache needs none
+    import xarray as xr
 
 LOG = logging.getLogger(__name__)
 
@@ -88,12 +89,14 @@ def read_hull_data(vessel: Vessel, copy: bool = True) -> tuple[xr.Dataset, str]:
                              f"{vessel.source_path or vessel.name}`") from None
     key = (str(Path(path).resolve()), st.st_mtime_ns, st.st_size)
     if key not in _READ:
+        from .hydro.dataset import load_hydro
+
         try:
             ds = load_hydro(path, dofs=DOFS)
         except (OSError, ValueError, KeyError, AttributeError) as err:
             raise HydroDataError(f"hydro.file: {path} is not a readable hydro file ({str(err).splitlines()[0]}): "
                                  f"rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`") from None
-        _READ[key] = (ds, hashlib.sha256(Path(path).read_bytes()).hexdigest())
+        _READ[key] = (ds, _file_sha256(Path(path)))
     ds, digest = _READ[key]
     return (ds.copy(deep=True) if copy else ds), digest
 
@@ -155,7 +158,14 @@ def check_hydro_matches(ds: xr.Dataset, vessel: Vessel, equilibrium: Equilibrium
 
 
 def excitation_at(data: xr.Dataset, omega: np.ndarray, dofs: Sequence[str] = DOFS) -> np.ndarray:
-    """Excitation per unit amplitude at wave frequencies ``omega``, shape (n, len(dofs)), complex.
+    """Excitation per unit amplitude at wave frequencies ``omega``, shape (n, len(dofs)), complex
+    (:func:`interpolate_excitation` of the data's)."""
+    exc = data["excitation"].sel(influenced_dof=list(dofs)).transpose("omega", "influenced_dof")
+    return interpolate_excitation(exc["omega"].values, exc.values, omega)
+
+
+def interpolate_excitation(omega_data: np.ndarray, excitation: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """Excitation (n_data, n_dof) given at ``omega_data``, at the frequencies ``omega``: (n, n_dof) complex.
 
     Interpolated linearly in magnitude and unwrapped phase: referenced at x = 0, the
     phase of a long hull's excitation turns by up to a few radians per BEM frequency
@@ -164,26 +174,24 @@ def excitation_at(data: xr.Dataset, omega: np.ndarray, dofs: Sequence[str] = DOF
     spectrum at the BEM range, so this only matters below the first BEM frequency,
     where the force tends to its hydrostatic limit smoothly.
     """
-    exc = data["excitation"].sel(influenced_dof=list(dofs)).transpose("omega", "influenced_dof")
-    w = exc["omega"].values
-    out = np.empty((omega.size, len(dofs)), dtype=complex)
-    for j in range(len(dofs)):
-        x = exc.values[:, j]
-        magnitude = np.interp(omega, w, np.abs(x))
-        phase = np.interp(omega, w, np.unwrap(np.angle(x)))
+    out = np.empty((omega.size, excitation.shape[1]), dtype=complex)
+    for j in range(excitation.shape[1]):
+        x = excitation[:, j]
+        magnitude = np.interp(omega, omega_data, np.abs(x))
+        phase = np.interp(omega, omega_data, np.unwrap(np.angle(x)))
         out[:, j] = magnitude * np.exp(1j * phase)
     return out
 
 
-def wave_excitation(model: CraftModel, data: xr.Dataset, sea: WaveComponents) -> np.ndarray:
+def wave_excitation(model: CraftModel, terms: HullTerms, sea: WaveComponents) -> np.ndarray:
     """The excitation the wave table sums, per unit amplitude, (n_components, 2) complex.
 
-    The BEM's (:func:`excitation_at`); with ``hull.restoring = "nonlinear"`` less the
+    The BEM's (:func:`interpolate_excitation`); with ``hull.restoring = "nonlinear"`` less the
     long-wave Froude–Krylov part that the restoring integrates itself
     (:func:`ses_sim.hydro.geometry.froude_krylov_long_wave`), so that at small amplitude
     the two together are the BEM's excitation again.
     """
-    excitation = excitation_at(data, sea.omega)
+    excitation = interpolate_excitation(terms.omega, terms.excitation, sea.omega)
     vessel = model.vessel
     if vessel.hull.restoring == "nonlinear":
         env = vessel.environment
@@ -247,17 +255,10 @@ def radiation_system_matrix(data: xr.Dataset, tolerance: float) -> np.ndarray:
     return np.ascontiguousarray(np.block([[A, B], [C, D]]))
 
 
-def fit_cache_dir() -> Path:
-    """Where fitted state-space systems are kept between processes."""
-    from .assembly import cache_dir
-
-    return cache_dir() / "fits"
-
-
 def cached_fit(data: xr.Dataset, tolerance: float) -> np.ndarray:
     """:func:`radiation_system_matrix`, fitted once per data, tolerance and fitting code.
 
-    Kept in this process and on disk (``fits/`` of :func:`ses_sim.assembly.cache_dir`),
+    Kept in this process and on disk (``fits/`` of :func:`ses_sim.paths.cache_dir`),
     keyed by a hash of the coefficients the fit reads (speed-corrected and zero-speed,
     :data:`ses_sim.hydro.state_space.FIT_VARIABLES`), the tolerance and the sources of
     the fitting modules, so that the cases of a study that differ in the sea (or in
@@ -277,21 +278,12 @@ def cached_fit(data: xr.Dataset, tolerance: float) -> np.ndarray:
     key = h.hexdigest()[:24]
     if key in _FITS:
         return _FITS[key].copy()
-    path = fit_cache_dir() / f"{key}.npy"
-    try:
-        system = np.load(path)
-    except (OSError, ValueError, EOFError):
+    kept = load_arrays("fits", key)
+    if kept is not None:
+        system = kept["system"]
+    else:
         system = radiation_system_matrix(data, tolerance)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            with open(tmp, "wb") as f:
-                np.save(f, system)
-            os.replace(tmp, path)
-        except OSError as err:  # a read-only cache costs a fit per process, nothing else
-            LOG.warning("state-space fit not cached (%s)", err)
-        finally:
-            tmp.unlink(missing_ok=True)
+        store_arrays("fits", key, {"system": system})
     _FITS[key] = system
     return system.copy()
 
@@ -323,26 +315,49 @@ def speed_corrected(hydro: HullHydrodynamics, speed_m_s: float) -> xr.Dataset:
     return _AT_SPEED[key].copy(deep=True)
 
 
-def attach_hydrodynamics(
-    model: CraftModel, hydro: HullHydrodynamics | None, sea: WaveComponents, dt_s: float, memory: bool = True
-) -> tuple[CraftModel, np.ndarray, np.ndarray, np.ndarray | None]:
-    """Pack the hull's added mass, stiffness, speed terms and radiation memory.
+@dataclass(frozen=True)
+class HullTerms:
+    """The hull's coefficients at the craft's speed as a run takes them (:func:`hull_terms`).
 
-    Returns
-    -------
-    (model, kernel at half-step lags, state-space system matrix, excitation
-    (n_components, 2) or None). The radiation memory is either the kernel (direct
-    convolution) or the system matrix (``hydro.radiation`` of the vessel); the other
-    is empty. With ``hydro`` None (hull hydrodynamics switched off) the hull adds
-    nothing.
+    Arrays only, so that a run set up from the cache (:func:`run_hull_terms`) does not
+    open the hydro file.
+
+    Attributes
+    ----------
+    source, sha256 : the hydro file and the hash of its content.
+    omega : the BEM wave frequencies [rad/s].
+    excitation : X(ω; U) per unit wave amplitude at ``omega``, (n_omega, 2) complex [N/m, N m/m].
+    added_mass_inf, damping_inf, stiffness_inf : A∞(U), B∞(U), C∞(U), heave-pitch (2, 2).
+    hydrostatic_stiffness : the BEM mesh's, (2, 2).
+    kernel : retardation kernel at half-step lags (n_lag, 2, 2), or (1, 2, 2) zeros (no convolution).
+    state_space : radiation system matrix ``[[A_r, B_r], [C_r, D_r]]``, or (2, 2) zeros (none).
     """
+
+    source: str
+    sha256: str
+    omega: np.ndarray
+    excitation: np.ndarray
+    added_mass_inf: np.ndarray
+    damping_inf: np.ndarray
+    stiffness_inf: np.ndarray
+    hydrostatic_stiffness: np.ndarray
+    kernel: np.ndarray
+    state_space: np.ndarray
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The fields as arrays (for :func:`ses_sim.paths.store_arrays`)."""
+        return {name: np.asarray(getattr(self, name)) for name in self.__dataclass_fields__}
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "HullTerms":
+        return cls(**{name: (str(a) if a.dtype.kind == "U" else a) for name, a in arrays.items()})
+
+
+def hull_terms(hydro: HullHydrodynamics, vessel: Vessel, dt_s: float, memory: bool = True) -> HullTerms:
+    """The hull data at the vessel's speed, checked, with the radiation memory the vessel's
+    ``hydro.radiation`` asks for (none unless ``memory``)."""
     n_dof = len(DOFS)
-    no_kernel = np.zeros((1, n_dof, n_dof))
-    no_state_space = np.zeros((n_dof, n_dof))
-    if hydro is None:
-        return model, no_kernel, no_state_space, None
-    speed = model.vessel.speed_m_s
-    data = speed_corrected(hydro, speed)
+    data = speed_corrected(hydro, vessel.speed_m_s)
     a_inf = _pairs(data["added_mass_inf"])
     if not (np.all(np.isfinite(a_inf)) and a_inf[0, 0] > 0.0 and a_inf[1, 1] > 0.0):
         # a body in water always adds mass: a negative or missing A∞ is a bad solve or a sign slip
@@ -350,24 +365,105 @@ def attach_hydrodynamics(
                              f"A55∞ = {a_inf[1, 1]:.3g} kg m²; both must be positive): rebuild it, or check the "
                              "convention of the file it came from")
     zeros = np.zeros((n_dof, n_dof))
-    b_inf = _pairs(data["damping_inf"]) if "damping_inf" in data else zeros
-    c_inf = _pairs(data["stiffness_inf"]) if "stiffness_inf" in data else zeros
-    kernel, state_space = no_kernel, no_state_space
-    if memory and model.vessel.hydro.radiation == "convolution":
-        kernel = kernel_at_half_steps(hydro, dt_s, speed)
+    kernel, state_space = np.zeros((1, n_dof, n_dof)), zeros
+    if memory and vessel.hydro.radiation == "convolution":
+        kernel = kernel_at_half_steps(hydro, dt_s, vessel.speed_m_s)
     elif memory:
-        state_space = cached_fit(data, model.vessel.hydro.state_space_tolerance)
-    mass = rigid_body_mass_matrix(model.vessel) + a_inf
+        state_space = cached_fit(data, vessel.hydro.state_space_tolerance)
+    exc = data["excitation"].sel(influenced_dof=list(DOFS)).transpose("omega", "influenced_dof")
+    return HullTerms(
+        source=hydro.source, sha256=hydro.sha256, omega=exc["omega"].values.astype(float),
+        excitation=exc.values.astype(complex), added_mass_inf=a_inf,
+        damping_inf=_pairs(data["damping_inf"]) if "damping_inf" in data else zeros,
+        stiffness_inf=_pairs(data["stiffness_inf"]) if "stiffness_inf" in data else zeros,
+        hydrostatic_stiffness=hydro.matrix("hydrostatic_stiffness"), kernel=kernel, state_space=state_space)
+
+
+#: the hydro files this process has hashed: (path, mtime, size) -> SHA-256
+_HASHED: dict[tuple, str] = {}
+
+
+def _file_sha256(path: Path) -> str:
+    st = path.stat()
+    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    if key not in _HASHED:
+        _HASHED[key] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return _HASHED[key]
+
+
+def run_hull_terms(vessel: Vessel, equilibrium: Equilibrium, dt_s: float, memory: bool = True) -> HullTerms | None:
+    """:func:`hull_terms` of the vessel's hydro file (None with ``hydro.enabled`` false), kept on disk.
+
+    Keyed by the file's content, the resolved vessel, the equilibrium, the step (for a
+    kernel) and :func:`ses_sim.paths.code_digest`, so that a fresh process running a case
+    set up before neither reads the file nor fits; what the file is checked against
+    (:func:`load_hull_hydrodynamics`) is all in the key, so a kept entry passed the checks.
+    """
+    if not vessel.hydro.enabled:
+        return None
+    path = vessel.hydro_path()
+    key = None
+    if path is not None and path.is_file():
+        convolution = memory and vessel.hydro.radiation == "convolution"
+        h = hashlib.sha256(repr((_file_sha256(path), resolved_toml(vessel), sorted(equilibrium.unknowns.items()),
+                                 memory, dt_s if convolution else None, code_digest())).encode())
+        key = h.hexdigest()[:24]
+        kept = load_arrays("hull", key)
+        if kept is not None:
+            return HullTerms.from_arrays(kept)
+    terms = hull_terms(load_hull_hydrodynamics(vessel, equilibrium), vessel, dt_s, memory)
+    if key is not None:
+        store_arrays("hull", key, terms.arrays())
+    return terms
+
+
+def hydro_frequency_max(vessel: Vessel) -> float | None:
+    """The highest wave frequency of the vessel's hydro data [rad/s], None without a file; kept on disk by
+    the file's content (a sea is cut there before a run, which then needs the file no more)."""
+    path = vessel.hydro_path()
+    if not (vessel.hydro.enabled and path is not None and path.is_file()):
+        return None
+    key = hashlib.sha256(repr((_file_sha256(path), code_digest())).encode()).hexdigest()[:24]
+    kept = load_arrays("hull", key)
+    if kept is None:
+        kept = {"omega_max": np.array(float(read_hull_data(vessel, copy=False)[0].omega.max()))}
+        store_arrays("hull", key, kept)
+    return float(kept["omega_max"])
+
+
+def attach_terms(model: CraftModel, terms: HullTerms | None, sea: WaveComponents
+                 ) -> tuple[CraftModel, np.ndarray, np.ndarray, np.ndarray | None]:
+    """Pack the hull's added mass, stiffness, speed terms and radiation memory into the model.
+
+    Returns
+    -------
+    (model, kernel at half-step lags, state-space system matrix, excitation
+    (n_components, 2) or None). The radiation memory is either the kernel (direct
+    convolution) or the system matrix; the other is empty. With ``terms`` None (hull
+    hydrodynamics switched off) the hull adds nothing.
+    """
+    n_dof = len(DOFS)
+    if terms is None:
+        return model, np.zeros((1, n_dof, n_dof)), np.zeros((n_dof, n_dof)), None
+    mass = rigid_body_mass_matrix(model.vessel) + terms.added_mass_inf
     packed = model.with_params({
         "rigid_body.minv": np.linalg.inv(mass).ravel(),
-        "hydrostatics.stiffness": hydro.matrix("hydrostatic_stiffness").ravel(),
-        "radiation.k0": kernel[0].ravel(),
-        "radiation.b_inf": b_inf.ravel(),
-        "radiation.c_inf": c_inf.ravel(),
-        "radiation.a_bandwidth": float(radiation_bandwidth(state_space)),
+        "hydrostatics.stiffness": terms.hydrostatic_stiffness.ravel(),
+        "radiation.k0": terms.kernel[0].ravel(),
+        "radiation.b_inf": terms.damping_inf.ravel(),
+        "radiation.c_inf": terms.stiffness_inf.ravel(),
+        "radiation.a_bandwidth": float(radiation_bandwidth(terms.state_space)),
     })
-    excitation = wave_excitation(packed, data, sea) if sea.n_components else None
-    return packed, kernel, state_space, excitation
+    excitation = wave_excitation(packed, terms, sea) if sea.n_components else None
+    return packed, terms.kernel, terms.state_space, excitation
+
+
+def attach_hydrodynamics(
+    model: CraftModel, hydro: HullHydrodynamics | None, sea: WaveComponents, dt_s: float, memory: bool = True
+) -> tuple[CraftModel, np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`attach_terms` of the :func:`hull_terms` of ``hydro`` (None: the hull adds nothing)."""
+    terms = None if hydro is None else hull_terms(hydro, model.vessel, dt_s, memory)
+    return attach_terms(model, terms, sea)
 
 
 #: trims below this [rad] are meshed as none (1e-10 rad moves the ends of a 100 m hull by 5 nm)

@@ -17,15 +17,14 @@ import time as _time
 from collections import OrderedDict
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
-import xarray as xr
 
 from .config import Vessel, resolved_toml, vessel_from_toml, vessel_toml_text
 from .equilibrium import Equilibrium, equilibrium_of, static_stiffness
 from .errors import ConfigError
-from .hull import HullHydrodynamics, attach_hydrodynamics, load_hull_hydrodynamics, read_hull_data
+from .hull import HullHydrodynamics, HullTerms, attach_terms, hull_terms, hydro_frequency_max, run_hull_terms
 from .chunks import DEFAULT_CHUNK_S, chunk_steps, integrate_in_chunks
 from .integrator import STATUS_FIRST_LIMIT, STATUS_NOT_FINITE, STATUS_OK
 from .log_channels import RunLogWriter, SealGeometry
@@ -33,6 +32,9 @@ from .mcap_log import read_metadata
 from .summary import RunningStatistics
 from .waves import (WaveComponents, column_coefficients, default_frequency_range,
                     encounter_frequency, energy_share_below, irregular, sea_from_record, sea_record, wave_table)
+
+if TYPE_CHECKING:  # the traces are made where a run keeps them: a run that does not needs no xarray
+    import xarray as xr
 
 
 #: the most steps a run may take (checked before anything is allocated; its 100 Hz log
@@ -197,15 +199,14 @@ def simulate(
     elif resolved_toml(equilibrium.model.vessel) != resolved_toml(vessel):
         raise ConfigError(f"simulate: the equilibrium given was solved for another configuration than "
                           f"{vessel.name}'s: pass equilibrium_of(vessel) or none")
-    if hydro is None and vessel.hydro.enabled:
-        hydro = load_hull_hydrodynamics(vessel, equilibrium)
-    check_sea(sea, speed, dt, hydro)
+    terms = (run_hull_terms(vessel, equilibrium, dt, options.radiation_memory) if hydro is None
+             else hull_terms(hydro, vessel, dt, options.radiation_memory))
+    check_sea(sea, speed, dt, None if terms is None else float(terms.omega.max()))
     made_for = float(sea.parameters.get("duration_s", math.inf))
     if made_for < options.duration_s:
         LOG.warning("the sea was made for %g s and repeats within this %g s run: make it with these run options "
                     "(irregular_head_sea(..., options=...))", made_for, options.duration_s)
-    model, kernel_half, radiation_ss, excitation = attach_hydrodynamics(equilibrium.model, hydro, sea, dt,
-                                                                        memory=options.radiation_memory)
+    model, kernel_half, radiation_ss, excitation = attach_terms(equilibrium.model, terms, sea)
     layout = model.layout
     stability = check_static_stability(model, equilibrium)
     y = np.concatenate([equilibrium.state(), np.zeros(radiation_ss.shape[0] - layout.n_dof)])
@@ -237,7 +238,7 @@ def simulate(
             channels=layout.channels,
             panel_titles=layout.panel_titles,
             log_rate_hz=options.log_rate_hz,
-            metadata=run_metadata(vessel, sea, options, equilibrium, hydro, kernel_half, radiation_ss),
+            metadata=run_metadata(vessel, sea, options, equilibrium, terms),
         )
     status = STATUS_OK
     n_done = 0
@@ -345,8 +346,7 @@ def wave_chunk(key: bytes | None, sea: WaveComponents, speed_m_s: float, dt_s: f
 
 
 def run_metadata(vessel: Vessel, sea: WaveComponents, options: RunOptions, equilibrium: Equilibrium,
-                 hydro: HullHydrodynamics | None, kernel_half: np.ndarray,
-                 radiation_ss: np.ndarray) -> dict[str, dict[str, str]]:
+                 hull: HullTerms | None) -> dict[str, dict[str, str]]:
     """The MCAP metadata records of a run: everything needed to repeat it (:func:`case_from_log`).
 
     ``vessel.toml`` is the vessel as it ran, after every override; ``vessel.source_toml``
@@ -363,11 +363,11 @@ def run_metadata(vessel: Vessel, sea: WaveComponents, options: RunOptions, equil
         },
         "versions": package_versions(),
         "hydro": {
-            "source": "" if hydro is None else hydro.source,
-            "sha256": "" if hydro is None else hydro.sha256,
+            "source": "" if hull is None else hull.source,
+            "sha256": "" if hull is None else hull.sha256,
             "radiation": vessel.hydro.radiation if options.radiation_memory else "off",
-            "state_space_states": str(radiation_ss.shape[0] - equilibrium.model.layout.n_dof),
-            "kernel_lags": str(kernel_half.shape[0]),
+            "state_space_states": str(0 if hull is None else hull.state_space.shape[0] - equilibrium.model.layout.n_dof),
+            "kernel_lags": str(1 if hull is None else hull.kernel.shape[0]),
         },
     }
 
@@ -433,6 +433,8 @@ def _progress(options: RunOptions, name: str):
 
 
 def _traces(rows: np.ndarray, dt_log: float, vessel: Vessel, equilibrium: Equilibrium) -> xr.Dataset:
+    import xarray as xr
+
     t = np.arange(rows.shape[0]) * dt_log
     data = {
         ch.name: ("time", rows[:, i], {"units": ch.units, "long_name": ch.description})
@@ -465,11 +467,7 @@ def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, 
     ``MIN_ENERGY_SHARE`` of the spectrum's energy is refused (:class:`ConfigError`)
     unless ``accept_cut``: the run would not be the sea asked for.
     """
-    data_max = None
-    if hydro is not None:
-        data_max = float(hydro.data.omega.max())
-    elif vessel.hydro.enabled and vessel.hydro_path() is not None and vessel.hydro_path().is_file():
-        data_max = float(read_hull_data(vessel, copy=False)[0].omega.max())
+    data_max = float(hydro.data.omega.max()) if hydro is not None else hydro_frequency_max(vessel)
     return cut_irregular_sea(spectrum, hs_m, tp_s, gamma, seed, options, vessel.speed_m_s,
                              vessel.environment.g_m_s2, data_max, accept_cut)
 
@@ -512,8 +510,9 @@ def head_sea(vessel: Vessel, kind: str, options: RunOptions = RunOptions(), heig
 BREAKING_STEEPNESS = 1.0 / 7.0
 
 
-def check_sea(sea: WaveComponents, speed_m_s: float, dt_s: float, hydro: HullHydrodynamics | None) -> None:
-    """Refuse wave components the time step or the BEM data cannot carry (:class:`ConfigError`)."""
+def check_sea(sea: WaveComponents, speed_m_s: float, dt_s: float, omega_max_data: float | None) -> None:
+    """Refuse wave components the time step or the BEM data (up to ``omega_max_data`` [rad/s], None: no
+    data) cannot carry (:class:`ConfigError`)."""
     if sea.n_components == 0:
         return
     steepness = 2.0 * sea.amplitude * sea.wavenumber / (2.0 * math.pi)  # H/λ of each component
@@ -529,8 +528,8 @@ def check_sea(sea: WaveComponents, speed_m_s: float, dt_s: float, hydro: HullHyd
             f"cut the spectrum at omega_max = {default_omega_max(dt_s, speed_m_s):.2f} rad/s "
             "(ses_sim.run.irregular_head_sea does) or reduce dt"
         )
-    if hydro is not None:
-        w_bem = float(hydro.data.omega.max())
+    if omega_max_data is not None:
+        w_bem = omega_max_data
         if sea.omega.max() > w_bem * (1 + 1e-9):
             raise ConfigError(
                 f"sea: wave frequencies up to {sea.omega.max():.2f} rad/s exceed the hydro data's "

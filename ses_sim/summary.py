@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
 from numba import njit
 
 from .equilibrium import Equilibrium
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 MMWC_PA = 9.80665
 
@@ -60,6 +64,8 @@ class RunningStatistics:
         m = self._after if self._after.n > 0 and not whole_run else self._all
         columns = m.result()
         data = {name: ("stat", [c[i] for c in columns]) for i, name in enumerate(self.names)}
+        import xarray as xr
+
         return xr.Dataset(data, coords={"stat": ["mean", "rms", "max_abs", "min", "share_nonpositive"]})
 
 

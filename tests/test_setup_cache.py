@@ -1,30 +1,49 @@
 """Setup cached for studies: a case that differs from the last only in the sea pays no fit and no equilibrium.
 
 The state-space fit (about half a second) is kept per hydro file, speed and
-tolerance, in the process and on disk; the equilibrium per resolved vessel and
-layout. A cached case must give the same traces, bit for bit, as the same case
-set up from scratch.
+tolerance; the equilibrium per resolved vessel and layout; the hull's coefficients
+at speed per file, vessel and equilibrium. All three are kept in the process and on
+disk, so that a fresh process (a CLI run, a cluster worker) neither solves, fits nor
+opens the hydro file. A cached case must give the same traces, bit for bit, as the
+same case set up from scratch.
 """
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
-from ses_sim import equilibrium, hull, waves
+from ses_sim import equilibrium, hull, paths, waves
 from ses_sim.config import load_vessel
+from ses_sim.mcap_log import read_log
 from ses_sim.run import RunOptions, irregular_head_sea, simulate
 
 OPTIONS = RunOptions(duration_s=15.0, ramp_s=3.0, progress=False)
 
 
-@pytest.fixture
-def empty_caches(monkeypatch, tmp_path):
+def _forget_this_process(monkeypatch) -> None:
+    """As a fresh process: nothing solved, fitted or read in this one."""
     monkeypatch.setattr(hull, "_FITS", {})
     monkeypatch.setattr(hull, "_READ", {})
     monkeypatch.setattr(equilibrium, "_SOLVED", {})
-    monkeypatch.setattr(hull, "fit_cache_dir", lambda: tmp_path / "fits")
-    return tmp_path / "fits"
+
+
+@pytest.fixture
+def empty_caches(monkeypatch, tmp_path):
+    """The disk cache in a fresh folder (sharing only the compiled modules), the process's caches empty."""
+    generated = paths.cache_dir() / "generated"
+    generated.mkdir(parents=True, exist_ok=True)
+    (tmp_path / "generated").symlink_to(generated, target_is_directory=True)
+    monkeypatch.setenv("SES_SIM_CACHE_DIR", str(tmp_path))
+    _forget_this_process(monkeypatch)
+    return tmp_path
+
+
+def _entries(root, folder: str) -> int:
+    return len(list((root / folder).glob("*.npz")))
 
 
 def _forbid(monkeypatch):
@@ -33,35 +52,63 @@ def _forbid(monkeypatch):
 
     monkeypatch.setattr(hull, "radiation_system_matrix", refuse)
     monkeypatch.setattr(equilibrium, "solve_equilibrium", refuse)
-    monkeypatch.setattr(hull, "load_hydro", refuse)
+    monkeypatch.setattr(hull, "read_hull_data", refuse)
 
 
-def test_second_case_pays_no_fit_and_no_equilibrium(empty_caches, monkeypatch):
+def test_second_case_pays_no_fit_no_equilibrium_and_no_hydro_file(empty_caches, monkeypatch):
     vessel = load_vessel("ses35")
     sea_a = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=1, options=OPTIONS)
     sea_b = waves.regular(0.3, 4.5)
-    reference = simulate(vessel, sea_b, OPTIONS).traces  # set up from scratch (cold caches)
-    monkeypatch.setattr(hull, "_FITS", {})
-    monkeypatch.setattr(equilibrium, "_SOLVED", {})
-    monkeypatch.setattr(hull, "_READ", {})
-    for f in empty_caches.glob("*.npy"):
-        f.unlink()
+    reference = simulate(vessel, sea_b, OPTIONS).traces  # set up from scratch (empty caches)
+    for folder in ("fits", "equilibria", "hull"):
+        for f in (empty_caches / folder).glob("*.npz"):
+            f.unlink()
+    _forget_this_process(monkeypatch)
     simulate(vessel, sea_a, OPTIONS)  # fills the caches
-    assert len(list(empty_caches.glob("*.npy"))) == 1
+    assert (_entries(empty_caches, "fits"), _entries(empty_caches, "equilibria")) == (1, 1)
     with monkeypatch.context() as m:
         _forbid(m)
         cached = simulate(vessel, sea_b, OPTIONS).traces
     for name in reference.data_vars:
         assert np.array_equal(cached[name].values, reference[name].values), name
-    # a new process keeps the fit from disk: clear the in-process caches, forbid the fit
-    monkeypatch.setattr(hull, "_FITS", {})
+    # a new process takes all of it from disk
+    _forget_this_process(monkeypatch)
     with monkeypatch.context() as m:
-        m.setattr(hull, "radiation_system_matrix", lambda *a, **k: (_ for _ in ()).throw(AssertionError("refit")))
+        _forbid(m)
         again = simulate(vessel, sea_b, OPTIONS).traces
-    assert np.array_equal(again.heave.values, reference.heave.values)
+    for name in reference.data_vars:
+        assert np.array_equal(again[name].values, reference[name].values), name
 
 
-def test_cache_keys_see_what_changes_the_setup(empty_caches):
+def test_a_fresh_process_runs_from_the_cache_without_xarray(empty_caches, tmp_path):
+    """The run's setup from disk: the same log, and neither xarray (with pandas and dask) nor the
+    hydro file's reader imported."""
+    vessel = load_vessel("ses35")
+    options = RunOptions(duration_s=5.0, ramp_s=1.0, progress=False, keep_traces=False)
+    sea = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=3, options=options)
+    simulate(vessel, sea, options, log_path=tmp_path / "first.mcap")
+    probe = (
+        "import sys\n"
+        "from ses_sim import load_vessel\n"
+        "from ses_sim.run import RunOptions, irregular_head_sea, simulate\n"
+        "v = load_vessel('ses35')\n"
+        "o = RunOptions(duration_s=5.0, ramp_s=1.0, progress=False, keep_traces=False)\n"
+        "r = simulate(v, irregular_head_sea(v, 'jonswap', 0.5, 6.0, seed=3, options=o), o, log_path=sys.argv[1])\n"
+        "assert r.status == 'completed', r.message\n"
+        "print(sorted(m for m in ('xarray', 'pandas', 'dask', 'netCDF4') if m in sys.modules))\n"
+    )
+    r = subprocess.run([sys.executable, "-c", probe, str(tmp_path / "second.mcap")], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "[]"
+    first, second = read_log(tmp_path / "first.mcap"), read_log(tmp_path / "second.mcap")
+    assert first.sizes["time"] == 501
+    for name in first.data_vars:
+        if "diagnostics" not in first[name].dims[0]:  # the wall times the chunks took
+            assert np.array_equal(first[name].values, second[name].values, equal_nan=True), name
+
+
+def test_cache_keys_see_what_changes_the_setup(empty_caches, monkeypatch):
     vessel = load_vessel("ses35")
     simulate(vessel, waves.regular(0.3, 4.5), OPTIONS)
     slower = vessel.model_copy(update={"operation": vessel.operation.model_copy(update={"speed_kn": 30.0})})
@@ -69,9 +116,37 @@ def test_cache_keys_see_what_changes_the_setup(empty_caches):
     heavier = vessel.model_copy(update={"mass": vessel.mass.model_copy(update={"mass_kg": 140500.0})})
     for v in (slower, tighter, heavier):
         simulate(v, waves.regular(0.3, 4.5), OPTIONS)
-    # a fit per speed and tolerance (the heavier craft shares the first one), an equilibrium per vessel
-    assert len(hull._FITS) == 3 and len(list(empty_caches.glob("*.npy"))) == 3
-    assert len(equilibrium._SOLVED) == 4
+    # a fit per speed and tolerance (the heavier craft shares the first one), an equilibrium and
+    # hull coefficients per vessel
+    assert len(hull._FITS) == 3 and _entries(empty_caches, "fits") == 3
+    assert len(equilibrium._SOLVED) == 4 and _entries(empty_caches, "equilibria") == 4
+    # other code (an edited source, another library version) solves again
+    _forget_this_process(monkeypatch)
+    solved = []
+    real = equilibrium.solve_equilibrium
+    monkeypatch.setattr(equilibrium, "solve_equilibrium", lambda model: solved.append(1) or real(model))
+    equilibrium.equilibrium_of(vessel)
+    assert solved == []
+    monkeypatch.setattr(equilibrium, "code_digest", lambda: "other code")
+    monkeypatch.setattr(equilibrium, "_SOLVED", {})
+    equilibrium.equilibrium_of(vessel)
+    assert solved == [1]
+
+
+def test_a_damaged_cache_entry_is_made_again(empty_caches, monkeypatch):
+    vessel = load_vessel("ses35")
+    sea = waves.regular(0.3, 4.5)
+    reference = simulate(vessel, sea, OPTIONS).traces
+    for folder in ("equilibria", "hull", "fits"):
+        for f in (empty_caches / folder).glob("*.npz"):
+            f.write_bytes(f.read_bytes()[:100])  # cut short, as by a full disk
+    _forget_this_process(monkeypatch)
+    again = simulate(vessel, sea, OPTIONS).traces
+    assert np.array_equal(again.heave.values, reference.heave.values)
+    _forget_this_process(monkeypatch)
+    with monkeypatch.context() as m:
+        _forbid(m)  # made again and kept whole
+        assert np.array_equal(simulate(vessel, sea, OPTIONS).traces.heave.values, reference.heave.values)
 
 
 def test_cached_setup_is_not_shared_with_the_caller(empty_caches):

@@ -241,7 +241,7 @@ def _ship_setup(vessel: Vessel, seas, options: RaoOptions):
     equilibrium = equilibrium_of(vessel)
     hydro = load_hull_hydrodynamics(vessel, equilibrium) if vessel.hydro.enabled else None
     for sea in seas:
-        check_sea(sea, vessel.speed_m_s, options.dt_s, hydro)
+        check_sea(sea, vessel.speed_m_s, options.dt_s, None if hydro is None else float(hydro.data.omega.max()))
 
     def warm() -> None:
         still = regular(0.0, 2.0 * math.pi / float(seas[0].omega[0]), g=vessel.environment.g_m_s2)

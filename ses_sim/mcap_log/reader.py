@@ -12,9 +12,9 @@ import os
 import struct
 import warnings
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Metadata, Schema
@@ -33,6 +33,9 @@ from .records import (
     _parse,
     _record_dtype,
 )
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["LogFileError", "read_log", "read_metadata"]
 
@@ -345,4 +348,6 @@ def _to_dataset(
                 raise LogFileError(f"{path}: channel {name!r} in two groups")
             data_vars[name] = (dim, column, {**attr, "group": group})
     attrs = {name: json.dumps(data) for name, data in metadata.items()}
+    import xarray as xr
+
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)

@@ -328,22 +328,9 @@ def design_matrix(study: Study) -> np.ndarray:
 
 def code_version() -> str:
     """Hash of every source file of the package (a case computed by other code is another case)."""
-    import importlib
+    from ..paths import package_source_hash
 
-    from ..assembly import _file_hash
-
-    # by module name, so that a source tree (hydro/ and seals/ beside ses_sim/) and an
-    # installed package (inside it) of the same code give the same version
-    modules = {}
-    for pkg in ("ses_sim", "ses_sim.hydro", "ses_sim.seals"):
-        folder = Path(importlib.import_module(pkg).__file__).parent
-        for f in folder.rglob("*.py"):
-            modules[".".join((pkg, *f.relative_to(folder).with_suffix("").parts))] = _file_hash(f)
-    h = hashlib.sha256()
-    for name in sorted(modules):
-        h.update(name.encode())
-        h.update(modules[name])
-    return h.hexdigest()[:16]
+    return package_source_hash()[:16]
 
 
 def study_cases(study: Study, model_name: str = "simulator") -> list[StudyCase]:
