@@ -216,20 +216,25 @@ def simulate_acss(model: AcssModel, duration_s: float, *, sea: WaveComponents | 
     excitation = head_sea_excitation(model.data, sea) if sea.n_components else None
     coefficients = column_coefficients(sea, layout.wave_terms, excitation)
 
+    steps_per_chunk = chunk_steps(chunk_s, duration_s, dt, log_every, n_steps)
+    table_buffer = np.empty((2 * steps_per_chunk + 1, coefficients.shape[0]))
+
     def waves(first: int, n: int) -> np.ndarray:
-        return wave_chunk(None, sea, 0.0, dt, first, n, layout.wave_terms, excitation, ramp_s, coefficients)
+        return wave_chunk(None, sea, 0.0, dt, first, n, layout.wave_terms, excitation, ramp_s, coefficients,
+                          table_buffer)
 
     times, blocks, steps, status, interrupted = [], [], 0, STATUS_OK, False
     try:
         for chunk in integrate_in_chunks(model.code.integrate_steps, y, n_steps, dt, log_every,
-                                         chunk_steps(chunk_s, duration_s, dt, log_every, n_steps), layout.n_out,
+                                         steps_per_chunk, layout.n_out,
                                          model.kernel_half, model.radiation_ss, model.params, waves):
             times.append(chunk.time_s)
-            blocks.append(chunk.rows)
+            rows = chunk.rows.copy()
+            blocks.append(rows)
             steps += chunk.steps
             status = chunk.status
-            if on_block is not None and chunk.rows.size:
-                on_block(chunk.time_s, chunk.rows)
+            if on_block is not None and rows.size:
+                on_block(chunk.time_s, rows)
     except KeyboardInterrupt:                       # as a ship's run: what was made is returned (and logged)
         interrupted = True
     log = np.concatenate(blocks) if blocks else np.empty((0, layout.n_out))

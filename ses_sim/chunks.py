@@ -34,7 +34,8 @@ class Chunk:
     status : the integrator's status at its end (``STATUS_OK`` unless the run stopped in it).
     steps : steps made.
     time_s : (n,) times of its logged samples [s].
-    rows : (n, n_out) its logged output rows (a copy: the caller may keep them).
+    rows : (n, n_out) its logged output rows: a view of the loop's own buffer, which the next
+        chunk overwrites (copy to keep them; a fresh array per chunk would cost its page faults).
     waves_s, integration_s : wall time making its wave table, and integrating it [s].
     """
 
@@ -84,6 +85,6 @@ def integrate_in_chunks(integrate_steps: Callable, y: np.ndarray, n_steps: int, 
                                                 n_last == n_steps)
         t_integrated = time.perf_counter()
         yield Chunk(int(status), int(steps), np.arange(n_logged, n_logged + logged) * (log_every * dt_s),
-                    rows[:logged].copy(), t_waves - t_start, t_integrated - t_waves)
+                    rows[:logged], t_waves - t_start, t_integrated - t_waves)
         n_logged += logged
         n_done += steps

@@ -226,6 +226,7 @@ def simulate(
     table_bytes = (2 * n_steps + 1) * coefficients.shape[0] * 8
     table_key = (_table_key(sea, speed, dt, coefficients, options.ramp_s)
                  if sea.n_components and table_bytes <= TABLE_CACHE_BYTES // 4 else None)
+    table_buffer = None if table_key is not None else np.empty((2 * steps_per_chunk + 1, coefficients.shape[0]))
     kept: list[np.ndarray] = []
     statistics = RunningStatistics(layout.channel_names, after_s=options.ramp_s)
     timings = {"setup": _time.perf_counter() - t0, "waves": 0.0, "integration": 0.0, "logging": 0.0}
@@ -248,17 +249,17 @@ def simulate(
         chunks = integrate_in_chunks(
             integrate_steps, y, n_steps, dt, log_every, steps_per_chunk, layout.n_out, kernel_half, radiation_ss,
             model.params, lambda first, n: wave_chunk(table_key, sea, speed, dt, first, n, layout.wave_terms,
-                                                       excitation, options.ramp_s, coefficients))
+                                                       excitation, options.ramp_s, coefficients, table_buffer))
         for chunk in chunks:
             t_logging = _time.perf_counter()
             status, steps, block, block_time = chunk.status, chunk.steps, chunk.rows, chunk.time_s
             statistics.update(block_time, block)
             if options.keep_traces:
-                kept.append(block)
+                kept.append(block.copy())
             if writer is not None and block.size:
                 writer.write_block(block_time, block)
             if on_block is not None and block.size:
-                on_block(block_time, block)
+                on_block(block_time, block.copy())
             if writer is not None:
                 writer.write_diagnostics(time_s=(n_done + steps) * dt, wall_s=chunk.integration_s, steps=steps,
                                          sim_span_s=steps * dt)
@@ -327,16 +328,17 @@ def _table_key(sea: WaveComponents, speed_m_s: float, dt_s: float, coefficients:
 
 def wave_chunk(key: bytes | None, sea: WaveComponents, speed_m_s: float, dt_s: float, first_step: int,
                 n_steps: int, terms, excitation: np.ndarray | None, ramp_s: float,
-                coefficients: np.ndarray) -> np.ndarray:
+                coefficients: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """The columns of :func:`ses_sim.waves.wave_table` for one chunk of a run, kept by ``key`` (None: not kept).
 
-    The integration only reads them: a kept chunk is handed out as it is.
+    The integration only reads them: a kept chunk is handed out as it is. A chunk not
+    kept is made in ``out`` if given (the run's buffer, which the next chunk overwrites).
     """
     if key is not None and (key, first_step, n_steps) in _TABLES:
         _TABLES.move_to_end((key, first_step, n_steps))
         return _TABLES[key, first_step, n_steps]
     columns = wave_table(sea, speed_m_s, dt_s, n_steps, terms, excitation, ramp_s, first_step=first_step,
-                         coefficients=coefficients).columns
+                         coefficients=coefficients, out=None if key is not None else out).columns
     if key is not None:
         _TABLES[key, first_step, n_steps] = columns
         kept = sum(a.nbytes for a in _TABLES.values())

@@ -9,6 +9,8 @@ the channel's ``protobuf`` schema.
 
 from __future__ import annotations
 
+import functools
+
 import numba
 import numpy as np
 from mcap.opcode import Opcode
@@ -36,8 +38,9 @@ _MAX_SECONDS = 1 << 34
 _TIMESTAMP_MAX = 2 + 2 * (1 + 5)
 
 
+@functools.lru_cache(maxsize=16)
 def _frame_tail(parent: str, child: str) -> np.ndarray:
-    """Constant part of a FrameTransform payload after its timestamp.
+    """Constant part of a FrameTransform payload after its timestamp (made once per pair of frames, read-only).
 
     The frame ids are fixed per channel and every double is written, also when it
     is zero (proto3 parsers read an explicit 0.0 as the default), so this part has a
@@ -66,6 +69,7 @@ def _frame_tail(parent: str, child: str) -> np.ndarray:
     tail["q_head"] = (0x2A, 4 * 9)
     for f, tag in zip(POSE_FIELDS, _PB_DOUBLE_TAGS[:3] + _PB_DOUBLE_TAGS):
         tail[f"k_{f}"] = tag
+    tail.flags.writeable = False
     return tail
 
 
@@ -125,6 +129,11 @@ def _pack_frame_records(out: np.ndarray, ends: np.ndarray, channel_id: int, firs
     return p
 
 
+def frame_records_bound(n: int, parent: str, child: str) -> int:
+    """The most bytes :func:`frame_transform_records` writes for ``n`` poses between these frames."""
+    return n * (_MSG_HEAD + _TIMESTAMP_MAX + _frame_tail(parent, child).dtype.itemsize)
+
+
 def frame_transform_records(
     channel_id: int,
     first_sequence: int,
@@ -133,7 +142,8 @@ def frame_transform_records(
     quaternion: np.ndarray,
     parent: str,
     child: str,
-) -> tuple[bytes, np.ndarray]:
+    out: np.ndarray | None = None,
+) -> tuple[bytes | np.ndarray, np.ndarray]:
     """MCAP Message records of ``foxglove.FrameTransform`` protobufs, built in bulk.
 
     Byte for byte what ``FrameTransform.SerializeToString`` gives when no double is
@@ -154,12 +164,16 @@ def frame_transform_records(
         ``(n, 4)`` rotation from child to parent frame, (x, y, z, w) [1].
     parent, child : str
         Frame ids.
+    out : numpy.ndarray, optional
+        uint8 scratch of at least :func:`frame_records_bound` bytes to build them in (a
+        writer's, reused from block to block): the records are then a view of it.
 
     Returns
     -------
-    (bytes, numpy.ndarray)
-        The records back to back, and the ``(n,)`` uint64 offset of the end of each
-        record [bytes] (the timestamp varints make the records differ in size).
+    (bytes or numpy.ndarray, numpy.ndarray)
+        The records back to back (bytes, or the view of ``out``), and the ``(n,)`` uint64
+        offset of the end of each record [bytes] (the timestamp varints make the records
+        differ in size).
     """
     n = log_time_ns.size
     times = np.ascontiguousarray(log_time_ns, dtype="<u8")
@@ -167,13 +181,13 @@ def frame_transform_records(
     tail = _frame_tail(parent, child)
     value_at = np.array([tail.dtype.fields[f][1] for f in POSE_FIELDS], dtype=np.int64)
     values = np.concatenate([translation, quaternion], axis=1).astype("<f8")
-    out = np.empty(n * (_MSG_HEAD + _TIMESTAMP_MAX + tail.dtype.itemsize), dtype=np.uint8)
+    scratch = np.empty(frame_records_bound(n, parent, child), dtype=np.uint8) if out is None else out
     ends = np.empty(n, dtype=np.uint64)
-    size = _pack_frame_records(out, ends, channel_id, first_sequence, seconds.astype(np.int64),
+    size = _pack_frame_records(scratch, ends, channel_id, first_sequence, seconds.astype(np.int64),
                                nanos.astype(np.int64), times.view(np.uint8).reshape(n, 8),
                                values.view(np.uint8).reshape(n, 8 * len(POSE_FIELDS)),
                                tail.reshape(1).view(np.uint8), value_at)
-    return out[:size].tobytes(), ends
+    return (scratch[:size].tobytes() if out is None else scratch[:size]), ends
 
 
 def _frame_descriptor_set() -> bytes:

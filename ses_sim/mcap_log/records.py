@@ -94,7 +94,7 @@ def _record_dtype(n_channels: int) -> np.dtype:
 
 
 def _float64_records(channel_id: int, first_sequence: int, log_time: np.ndarray,
-                     values: np.ndarray) -> np.ndarray:
+                     values: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """MCAP Message records of Float64MultiArrays, laid out as :func:`_record_dtype`.
 
     Built as one ``(n, itemsize)`` array of bytes, a column range per field: the
@@ -113,6 +113,9 @@ def _float64_records(channel_id: int, first_sequence: int, log_time: np.ndarray,
         ``(n,)`` uint64 log times [ns], also the publish times.
     values : numpy.ndarray
         ``(n, c)`` float64 elements of each array.
+    out : numpy.ndarray, optional
+        uint8 scratch of at least ``n * _record_dtype(c).itemsize`` bytes to build them in
+        (a writer's, reused from block to block); else a new array.
 
     Returns
     -------
@@ -127,7 +130,8 @@ def _float64_records(channel_id: int, first_sequence: int, log_time: np.ndarray,
     template["channel_id"] = channel_id
     template["cdr"] = (_CDR_LE, 0, 0, n_channels, 0)
     data_at = dtype.fields["data"][1]
-    out = np.empty((n, dtype.itemsize), dtype=np.uint8)
+    size = n * dtype.itemsize
+    out = (np.empty(size, dtype=np.uint8) if out is None else out[:size]).reshape(n, dtype.itemsize)
     out[:, :data_at] = template.view(np.uint8)[:data_at]
     sequence = (np.arange(n, dtype=np.uint64) + np.uint64(first_sequence)).astype("<u4")
     at = dtype.fields["sequence"][1]

@@ -3,6 +3,11 @@
 Samples are appended in blocks, cut into zstd-compressed chunks (each followed by
 its message indexes) as they fill; :meth:`LogWriter.close` writes the summary and
 footer, :meth:`LogWriter.abort` leaves an older log at the path untouched.
+
+A writer builds its records, and gathers its chunk, in buffers of its own that it
+reuses, and hands the compressed chunk to the file in pieces of ``_PIECE`` bytes:
+fresh buffers of a megabyte for every chunk come from the OS page by page, and in a
+3-hour run at 100 Hz their page faults took a third of the logging time.
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ from mcap.records import (
     SummaryOffset,
 )
 
-from .frames import FRAME_SCHEMA_NAME, _MAX_SECONDS, _frame_descriptor_set, frame_transform_records
+from .frames import FRAME_SCHEMA_NAME, _MAX_SECONDS, _frame_descriptor_set, frame_records_bound, frame_transform_records
 from .records import (
     LIBRARY,
     MAGIC,
@@ -59,6 +64,9 @@ def _check_str_dict(name: str, data: dict[str, str]) -> None:
 
 #: writers opened in this process: each one's partial file has its own name
 _WRITERS = itertools.count()
+#: bytes of each piece of compressed chunk handed to the file: below the allocator's threshold for
+#: memory of its own from the OS, so that the pieces reuse memory already in the process
+_PIECE = 1 << 16
 
 
 class LogWriter:
@@ -174,6 +182,9 @@ class LogWriter:
         self._message_counts: dict[int, int] = {}
         self._t_min: int | None = None
         self._t_max = 0
+        # the pending chunk's records, and the scratch a block's records are built in (both reused)
+        self._buffer = np.empty(chunk_size + _PIECE, dtype=np.uint8)
+        self._scratch = np.empty(0, dtype=np.uint8)
         self._reset_chunk()
 
         self._file.write(MAGIC)
@@ -209,7 +220,6 @@ class LogWriter:
         self._file.flush()
 
     def _reset_chunk(self) -> None:
-        self._parts: list[bytes] = []
         self._size = 0
         # Per channel id: (log times [ns], offsets in the chunk [bytes]) per part.
         self._index: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
@@ -257,7 +267,8 @@ class LogWriter:
         n = log_time.size
         if n == 0:
             return
-        data = _float64_records(self._ids[group], self._sequence[group], log_time, values)
+        data = _float64_records(self._ids[group], self._sequence[group], log_time, values,
+                                out=self._scratch_of(n * dtype.itemsize))
         ends = np.arange(1, n + 1, dtype=np.uint64) * np.uint64(dtype.itemsize)
         self._append(group, log_time, data, ends)
 
@@ -295,9 +306,15 @@ class LogWriter:
         parent, child = self._frames[group]
         data, ends = frame_transform_records(
             self._ids[group], self._sequence[group], log_time, translation, quaternion,
-            parent, child,
+            parent, child, out=self._scratch_of(frame_records_bound(n, parent, child)),
         )
         self._append(group, log_time, data, ends)
+
+    def _scratch_of(self, nbytes: int) -> np.ndarray:
+        """The writer's scratch, at least ``nbytes`` long."""
+        if self._scratch.size < nbytes:
+            self._scratch = np.empty(nbytes, dtype=np.uint8)
+        return self._scratch
 
     def _append(self, group: str, log_time: np.ndarray, data: bytes | np.ndarray, ends: np.ndarray) -> None:
         """Add message records to the pending chunk, writing chunks as they fill.
@@ -321,6 +338,7 @@ class LogWriter:
         self._t_min = t_lo if self._t_min is None else min(self._t_min, t_lo)
         self._t_max = max(self._t_max, t_hi)
         starts = np.concatenate([np.zeros(1, dtype=np.uint64), ends[:-1]])
+        data = np.frombuffer(data, dtype=np.uint8) if isinstance(data, bytes) else data
 
         # Split the block so that each chunk just reaches chunk_size.
         start = 0
@@ -331,8 +349,11 @@ class LogWriter:
             stop = min(n, start + 1 + int(np.searchsorted(ends[start:] - base, room)))
             offsets = starts[start:stop] - base + np.uint64(self._size)
             self._index.setdefault(channel_id, []).append((log_time[start:stop], offsets))
-            self._parts.append(data[base : int(ends[stop - 1])])
-            self._size += int(ends[stop - 1]) - base
+            end = self._size + int(ends[stop - 1]) - base
+            if end > self._buffer.size:  # a record longer than the room left
+                self._buffer = np.concatenate([self._buffer[: self._size], np.empty(end, dtype=np.uint8)])
+            self._buffer[self._size : end] = data[base : int(ends[stop - 1])]
+            self._size = end
             start = stop
             if self._size >= self._chunk_size:
                 self._write_chunk()
@@ -359,25 +380,33 @@ class LogWriter:
 
     def _write_chunk(self) -> None:
         """Compress the pending messages into a Chunk record and its message indexes."""
-        if not self._parts:
+        if not self._size:
             return
-        data = b"".join(self._parts)
+        data = memoryview(self._buffer)[: self._size]
         times = [t for parts in self._index.values() for t, _ in parts]
         t_start = int(min(t.min() for t in times))
         t_end = int(max(t.max() for t in times))
-        compressed = self._compressor.compress(data)
+        chunker = self._compressor.chunker(size=self._size, chunk_size=_PIECE)
+        pieces = [*chunker.compress(data), *chunker.finish()]
+        compressed_size = sum(len(p) for p in pieces)
         chunk_start = self._file.tell()
-        blob = _serialise(
+        # mcap's own Chunk record without its data, then the data's two lengths (the record's,
+        # after the opcode, and the data's own prefix, its last 8 bytes) set to the compressed size
+        head = bytearray(_serialise(
             Chunk(
                 compression="zstd",
-                data=compressed,
+                data=b"",
                 message_start_time=t_start,
                 message_end_time=t_end,
                 uncompressed_crc=zlib.crc32(data),
-                uncompressed_size=len(data),
+                uncompressed_size=self._size,
             )
-        )
-        self._file.write(blob)
+        ))
+        struct.pack_into("<Q", head, 1, len(head) - 9 + compressed_size)
+        struct.pack_into("<Q", head, len(head) - 8, compressed_size)
+        self._file.write(head)
+        self._file.writelines(pieces)
+        chunk_length = len(head) + compressed_size
         index_start = self._file.tell()
         index_offsets: dict[int, int] = {}
         for channel_id, parts in self._index.items():
@@ -388,12 +417,12 @@ class LogWriter:
                 message_start_time=t_start,
                 message_end_time=t_end,
                 chunk_start_offset=chunk_start,
-                chunk_length=len(blob),
+                chunk_length=chunk_length,
                 message_index_offsets=index_offsets,
                 message_index_length=self._file.tell() - index_start,
                 compression="zstd",
-                compressed_size=len(compressed),
-                uncompressed_size=len(data),
+                compressed_size=compressed_size,
+                uncompressed_size=self._size,
             )
         )
         # Hand the chunk to the OS now: a killed process keeps every finished chunk.

@@ -303,7 +303,7 @@ def column_coefficients(components: WaveComponents, terms, excitation: np.ndarra
 
 def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_steps: int,
                terms, excitation: np.ndarray | None, ramp_s: float, first_step: int = 0,
-               coefficients: np.ndarray | None = None) -> WaveTable:
+               coefficients: np.ndarray | None = None, out: np.ndarray | None = None) -> WaveTable:
     """Precompute the wave terms of a run, or of a chunk of it, on the RK4 half-step grid.
 
     Parameters
@@ -332,6 +332,9 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
     coefficients : np.ndarray, optional
         ``column_coefficients(components, terms, excitation)`` if already made (the chunks
         of a run share them); else made here.
+    out : np.ndarray, optional
+        Array of at least 2N + 1 rows and the table's columns to hold them (a run's, reused
+        from chunk to chunk); else a new one.
 
     Returns
     -------
@@ -356,7 +359,11 @@ def wave_table(components: WaveComponents, speed_m_s: float, dt_s: float, n_step
     n_time = 2 * n_steps + 1
     time = np.arange(2 * first_step, 2 * first_step + n_time) * h
     coef = column_coefficients(components, terms, excitation) if coefficients is None else coefficients
-    columns = np.zeros((n_time, coef.shape[0]))
+    if out is None:
+        columns = np.zeros((n_time, coef.shape[0]))
+    else:
+        columns = out[:n_time]
+        columns[:] = 0.0
     if components.n_components:
         omega_e = encounter_frequency(components, speed_m_s)
         used = coef[: len(terms)]  # the padding columns stay zero
