@@ -4,9 +4,12 @@ The case is ``ses-sim run``'s default (ses35 at 50 kn, JONSWAP Hs 0.5 m, Tp 6 s,
 seed 1, the default state-space radiation, RK4 at 5 ms) for 10 800 s, with the MCAP
 log written at 100 Hz, as the CLI runs it (no traces kept; the summary accumulated
 as the run goes). A child process is timed from its start: imports, setup
-(equilibrium, hydro file, state-space fit), the wave table (made chunk by chunk),
-integration and logging; its peak RSS is read from the OS. A second case in the same
-child, differing only in the sea's seed, shows what the setup cache saves.
+(equilibrium, hull coefficients, state-space fit: from the disk cache, as for every
+run after the first of a case), the wave table (made chunk by chunk), integration and
+logging; its peak RSS and minor page faults are read from the OS. The child runs
+``FRESH_RUNS`` times, each a fresh process, and the fastest is reported (this shared
+machine's neighbours slow single runs by tens of per cent). A second case in the same
+child, differing only in the sea's seed, shows what the in-process setup cache saves.
 
 Then, side by side in one process (a third child), the run's log writer and wave
 table against those of a baseline commit (``--baseline``, by default the commit before
@@ -49,6 +52,7 @@ BASELINE = "e18273e"
 #: zstd levels of the current writer measured beside its default
 LEVELS = (1, -1, -3)
 ROUNDS = 3  #: interleaved rounds of the side-by-side timings (the minimum quoted)
+FRESH_RUNS = 3  #: fresh processes timed end to end (the fastest quoted, all listed)
 LOG_BLOCK = 1024  #: samples per write_block call: a 2048-step chunk at 100 Hz, as the run loop writes them
 TABLE_CHUNKS = 40  #: wave-table chunks timed, spread over the run
 REPO = Path(__file__).resolve().parents[1]
@@ -74,9 +78,11 @@ for seed in (1, 2):
     assert r.status == "completed", r.message
     phases.append({"sea_s": t_sea, **{k + "_s": v for k, v in r.timings.items()},
                    "total_s": time.perf_counter() - t1})
+usage = resource.getrusage(resource.RUSAGE_SELF)
 print(json.dumps({"import_s": t_import, "cases": phases,
                   "end_to_end_first_s": time.perf_counter() - t0 - phases[1]["total_s"],
-                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}))
+                  "peak_rss_mb": usage.ru_maxrss / 1024.0, "minor_page_faults": usage.ru_minflt,
+                  "imported": sorted(m for m in ("xarray", "pandas", "dask") if m in sys.modules)}))
 """
 
 
@@ -85,18 +91,20 @@ def run(duration_s: float, baseline: str) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         # warm the compile cache and the fit cache first: a run after the first on a machine
         subprocess.run([sys.executable, "-c", CHILD, "20", tmp], check=True, env=env, capture_output=True)
-        t0 = time.perf_counter()
-        p = subprocess.run([sys.executable, "-c", CHILD, str(duration_s), tmp], check=True, env=env,
-                           capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-        child = json.loads(p.stdout.strip().splitlines()[-1])
+        runs = []
+        for _ in range(FRESH_RUNS):
+            t0 = time.perf_counter()
+            p = subprocess.run([sys.executable, "-c", CHILD, str(duration_s), tmp], check=True, env=env,
+                               capture_output=True, text=True)
+            runs.append({**json.loads(p.stdout.strip().splitlines()[-1]), "process_wall_s": time.perf_counter() - t0})
+        child = min(runs, key=lambda c: c["end_to_end_first_s"])
+        child["all_end_to_end_s"] = [c["end_to_end_first_s"] for c in runs]
         ab = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--side-by-side", f"{tmp}/case1.mcap",
                              "--baseline", baseline, "--duration", str(duration_s)], env=env, capture_output=True,
                             text=True)
         if ab.returncode != 0:
             raise RuntimeError(f"side-by-side child failed:\n{ab.stderr}")
     child["side_by_side"] = json.loads(ab.stdout.strip().splitlines()[-1])
-    child["process_wall_s"] = wall
     child["duration_s"] = duration_s
     return child
 
@@ -273,8 +281,10 @@ def render(r: dict) -> str:
         "",
         f"ses35, 50 kn, JONSWAP Hs 0.5 m Tp 6 s, {r['duration_s']:.0f} s simulated, dt 5 ms, state-space "
         "radiation, MCAP log at 100 Hz, traces not kept (as `ses-sim run`). One child process, one thread, "
-        "compile and fit caches warm. Absolute times on this shared 2-core machine are noise within tens of "
-        "per cent.",
+        "compile and setup caches warm (the equilibrium, the hull coefficients and the fit from disk, as for "
+        f"any run after a case's first). The fastest of {len(r['all_end_to_end_s'])} fresh processes "
+        f"(end to end {', '.join(f'{v:.2f}' for v in r['all_end_to_end_s'])} s): absolute times on this shared "
+        "2-core machine are noise within tens of per cent.",
         "",
         "| phase | wall [s] |",
         "|---|---|",
@@ -282,10 +292,12 @@ def render(r: dict) -> str:
         f"| other (summary, closing the log) | {other:.2f} |",
         f"| **end to end** | **{r['end_to_end_first_s']:.2f}** |",
         "",
-        f"Peak RSS of the process: {r['peak_rss_mb']:.0f} MB (both cases).",
+        f"Peak RSS of the process: {r['peak_rss_mb']:.0f} MB (both cases); minor page faults "
+        f"{r['minor_page_faults']:,}; imported of xarray, pandas and dask: "
+        f"{', '.join(r['imported']) or 'none'}.",
         "",
         f"Second case (another seed, same vessel): setup {second['setup_s']:.3f} s against "
-        f"{first['setup_s']:.3f} s for the first (fit and equilibrium cached), "
+        f"{first['setup_s']:.3f} s for the first (the setup kept in the process), "
         f"{second['total_s']:.2f} s in all.",
         "",
         "| goal | target | measured | met |",
