@@ -28,6 +28,10 @@ SUMMARY_ROWS = (
 )
 
 
+#: the statistics :class:`RunningStatistics` keeps of each channel, in the order of ``_Moments.result``
+STATS = ("mean", "rms", "max_abs", "min", "share_nonpositive")
+
+
 class RunningStatistics:
     """Mean, RMS about the mean and max |x| of every channel, accumulated block by block.
 
@@ -57,16 +61,21 @@ class RunningStatistics:
         """Start of the window the statistics cover [s] (0 if the run ended before the ramp did)."""
         return self.after_s if self._after.n > 0 else 0.0
 
+    def values(self, whole_run: bool = False) -> dict[str, dict[str, float]]:
+        """The statistics by channel and ``STATS`` name (plain floats: the CLI's table needs no xarray).
+        After the ramp, or over the ``whole_run``."""
+        m = self._after if self._after.n > 0 and not whole_run else self._all
+        columns = m.result()
+        return {name: {stat: float(c[i]) for stat, c in zip(STATS, columns)} for i, name in enumerate(self.names)}
+
     def dataset(self, whole_run: bool = False) -> xr.Dataset:
         """The statistics as a dataset: one variable per channel along ``stat`` = mean, rms,
         max_abs, min and share_nonpositive (the share of samples at or below zero: a closed
         seal gap, a keel out of the water). After the ramp, or over the ``whole_run``."""
-        m = self._after if self._after.n > 0 and not whole_run else self._all
-        columns = m.result()
-        data = {name: ("stat", [c[i] for c in columns]) for i, name in enumerate(self.names)}
         import xarray as xr
 
-        return xr.Dataset(data, coords={"stat": ["mean", "rms", "max_abs", "min", "share_nonpositive"]})
+        data = {name: ("stat", list(by_stat.values())) for name, by_stat in self.values(whole_run).items()}
+        return xr.Dataset(data, coords={"stat": list(STATS)})
 
 
 class _Moments:
@@ -174,16 +183,16 @@ def summary_table(result) -> str:
     """
     t_end = result.statistics.t_end
     after = result.statistics.span_after_s
-    stats = result.statistics.dataset()
+    stats = result.statistics.values()
     span = f"after the {after:g} s ramp" if after > 0 else "over the whole run"
     lines = [equilibrium_table(result.equilibrium), "",
              f"response {span} ({result.sea.kind} sea, {result.equilibrium.model.vessel.operation.speed_kn:g} kn):",
              f"  {'channel':26s} {'mean':>11s} {'RMS':>11s} {'max |x|':>11s}"]
     for name, label, scale, unit in SUMMARY_ROWS:
-        m, r, x = (float(stats[name].sel(stat=s)) * scale for s in ("mean", "rms", "max_abs"))
+        m, r, x = (stats[name][s] * scale for s in ("mean", "rms", "max_abs"))
         lines.append(f"  {label:26s} {m:11.4g} {r:11.4g} {x:11.4g} {unit}")
     def stat(name: str, what: str) -> float:
-        return float(stats[name].sel(stat=what)) if name in stats else float("nan")
+        return stats[name][what] if name in stats else float("nan")
 
     lines.append(f"  {'seals closed (no gap)':26s} bow {stat('gap_bow', 'share_nonpositive'):.1%}, "
                  f"stern {stat('gap_stern', 'share_nonpositive'):.1%} of the time")
@@ -193,10 +202,10 @@ def summary_table(result) -> str:
                      f"checked {stat('keel_immersion_least', 'share_nonpositive'):.1%} of the time")
     if "f_hydrostatic_nonlinear" in stats:
         # over the whole run: a free decay's largest excursion comes before the ramp ends
-        whole = result.statistics.dataset(whole_run=True)
+        whole = result.statistics.values(whole_run=True)
         lines.append(linear_range_line(
-            float(whole["f_hydrostatic_nonlinear"].sel(stat="max_abs")), result.equilibrium.output("f_hydrostatic_heave"),
-            float(whole["keel_immersion_least"].sel(stat="share_nonpositive"))))
+            whole["f_hydrostatic_nonlinear"]["max_abs"], result.equilibrium.output("f_hydrostatic_heave"),
+            whole["keel_immersion_least"]["share_nonpositive"]))
     lines.append(f"  {'wet-deck clearance':26s} least {stat('wet_deck_clearance', 'min'):.3g} m")
     par = result.sea.parameters
     if "spectrum" in par and "hs_m" in par:
