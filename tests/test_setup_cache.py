@@ -95,12 +95,14 @@ def test_a_fresh_process_runs_from_the_cache_without_xarray(empty_caches, tmp_pa
         "o = RunOptions(duration_s=5.0, ramp_s=1.0, progress=False, keep_traces=False)\n"
         "r = simulate(v, irregular_head_sea(v, 'jonswap', 0.5, 6.0, seed=3, options=o), o, log_path=sys.argv[1])\n"
         "assert r.status == 'completed', r.message\n"
+        "from ses_sim.cli import main\n"  # and the CLI's run, with its summary table
+        "assert main(['run', '--duration', '5', '--ramp', '1', '--quiet', '--out', sys.argv[1] + '.cli.mcap']) == 0\n"
         "print(sorted(m for m in ('xarray', 'pandas', 'dask', 'netCDF4') if m in sys.modules))\n"
     )
     r = subprocess.run([sys.executable, "-c", probe, str(tmp_path / "second.mcap")], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.strip() == "[]"
+    assert r.stdout.strip().splitlines()[-1] == "[]"
     first, second = read_log(tmp_path / "first.mcap"), read_log(tmp_path / "second.mcap")
     assert first.sizes["time"] == 501
     for name in first.data_vars:
