@@ -50,7 +50,7 @@ GOALS = {"end_to_end_s": 5.0, "peak_rss_mb": 400.0, "cached_setup_s": 0.1}
 #: the commit before issue 8's log writer and wave table changes: the side-by-side baseline
 BASELINE = "e18273e"
 #: zstd levels of the current writer measured beside its default
-LEVELS = (1, -1, -3)
+LEVELS = (1, -1, -3, -5)
 ROUNDS = 3  #: interleaved rounds of the side-by-side timings (the minimum quoted)
 FRESH_RUNS = 3  #: fresh processes timed end to end (the fastest quoted, all listed)
 LOG_BLOCK = 1024  #: samples per write_block call: a 2048-step chunk at 100 Hz, as the run loop writes them

@@ -91,11 +91,11 @@ class LogWriter:
         Frame groups: group name -> (parent frame id, child frame id), written with
         :meth:`write_frames` as ``foxglove.FrameTransform`` on ``/ses/<group>``.
     compression_level : int, optional
-        zstd level of the chunks. The default -1 (one of zstd's fast levels) writes a
-        3-hour run's log in 0.82 of level 1's time, 2.1 % larger (406 -> 414 MB, the
-        run's own samples; benchmarks/bench_long.py); level 1 compresses float64
-        samples about as well as level 3 at about twice the speed
-        (benchmarks/bench_log.py).
+        zstd level of the chunks. The default -3 (one of zstd's fast levels) writes a
+        3-hour run's log in 0.63 of level 1's time and 0.85 of level -1's, 4.9 % and
+        2.7 % larger (416, 425 -> 436 MB; level -5: 0.78 of -1's time, 11 % larger;
+        benchmarks/bench_long.py); level 1 compresses float64 samples about as well as
+        level 3 at about twice the speed (benchmarks/bench_log.py).
 
     Notes
     -----
@@ -112,7 +112,7 @@ class LogWriter:
         metadata: dict[str, dict[str, str]] | None = None,
         chunk_size: int = 1 << 20,
         frames: dict[str, tuple[str, str]] | None = None,
-        compression_level: int = -1,
+        compression_level: int = -3,
     ) -> None:
         frames = dict(frames or {})
         if not groups:
