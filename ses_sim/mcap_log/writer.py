@@ -446,7 +446,7 @@ class LogWriter:
             self._file.write(_serialise(DataEnd(data_section_crc=0)))
             self._write_summary()
         except BaseException:  # a full disk at the end, an interrupt: as after any failure
-            self._file.close()
+            self._close_after_failure()
             self._settle_after_failure()
             raise
         self._file.close()
@@ -464,8 +464,14 @@ class LogWriter:
         if self._closed:
             return
         self._closed = True
-        self._file.close()
+        self._close_after_failure()
         self._settle_after_failure()
+
+    def _close_after_failure(self) -> None:
+        # what is still buffered cannot reach a full disk either: the file closes all the same (the
+        # buffer's flush raises after the file is closed), and the failure to report is the first one
+        with contextlib.suppress(OSError):
+            self._file.close()
 
     def _settle_after_failure(self) -> None:
         # decided now, not when the log was opened: another run may have closed its log there since
