@@ -95,14 +95,16 @@ class Equilibrium:
                            self.model.with_params({}))
 
 
-#: equilibria solved in this process: (resolved vessel TOML, source digest, parameters) -> Equilibrium
-_SOLVED: dict[tuple[str, str, bytes], Equilibrium] = {}
+#: equilibria solved in this process: (resolved vessel TOML, mesh file digest, source digest, parameters)
+#: -> Equilibrium
+_SOLVED: dict[tuple[str, str, str, bytes], Equilibrium] = {}
 
 
 def equilibrium_of(vessel) -> Equilibrium:
     """``solve_equilibrium(assemble(vessel))``, solved once per configuration, kept in this process and on disk.
 
-    Keyed by the resolved vessel TOML, the source digest of its layout (the generated
+    Keyed by the resolved vessel TOML (and the content of a mesh file it names,
+    :func:`ses_sim.hull_geometry.geometry_sha256`), the source digest of its layout (the generated
     right-hand side, which names every subsystem, registered ones included, and the
     code it runs) and the packed parameters (which a registered subsystem may take
     from elsewhere than the vessel file), so that the cases of a study that differ
@@ -113,30 +115,34 @@ def equilibrium_of(vessel) -> Equilibrium:
     """
     from .assembly import source_digest
     from .config import resolved_toml
+    from .hull_geometry import geometry_sha256
     from .model import assemble
 
     model = assemble(vessel)
-    key = (resolved_toml(vessel), source_digest(model.layout), model.params.tobytes())
+    key = (resolved_toml(vessel), geometry_sha256(vessel), source_digest(model.layout), model.params.tobytes())
     if key not in _SOLVED:
         _SOLVED[key] = _solved_or_kept(model, key)
     return _SOLVED[key].copy()
 
 
-def _solved_or_kept(model: CraftModel, key: tuple[str, str, bytes]) -> Equilibrium:
+#: what an equilibrium kept on disk holds
+_KEPT = ("names", "values", "rest_state", "outputs", "residual", "params")
+
+
+def _solved_or_kept(model: CraftModel, key: tuple[str, str, str, bytes]) -> Equilibrium:
     """:func:`solve_equilibrium`, or the equilibrium a process solved before for this key (from the cache)."""
-    h = hashlib.sha256(repr(key[:2]).encode())
-    h.update(key[2])
+    h = hashlib.sha256(repr(key[:3]).encode())
+    h.update(key[3])
     h.update(code_digest().encode())
     name = h.hexdigest()[:24]
-    kept = load_arrays("equilibria", name)
+    kept = load_arrays("equilibria", name, _KEPT)
     if kept is not None and kept["params"].shape == model.params.shape:
         return Equilibrium(dict(zip(kept["names"].tolist(), kept["values"].tolist())), kept["rest_state"],
                            kept["outputs"], kept["residual"],
                            CraftModel(model.vessel, model.layout, kept["params"], model._code))
     eq = solve_equilibrium(model)
-    store_arrays("equilibria", name, {"names": np.array(list(eq.unknowns)), "values": np.array(list(eq.unknowns.values())),
-                                      "rest_state": eq.rest_state, "outputs": eq.outputs, "residual": eq.residual,
-                                      "params": eq.model.params})
+    store_arrays("equilibria", name, dict(zip(_KEPT, (np.array(list(eq.unknowns)), np.array(list(eq.unknowns.values())),
+                                                      eq.rest_state, eq.outputs, eq.residual, eq.model.params))))
     return eq
 
 

@@ -22,11 +22,11 @@ import numpy as np
 from .config import Vessel, resolved_toml
 from .equilibrium import Equilibrium
 from .errors import HydroDataError
-from .hull_geometry import hull_extent, section_table
+from .hull_geometry import geometry_sha256, hull_extent, section_table
 from .hydro.geometry import froude_krylov_long_wave
 from .hydro.geometry import hydrostatics as table_hydrostatics
 from .model import CraftModel
-from .paths import code_digest, load_arrays, store_arrays
+from .paths import code_digest, content_sha256, load_arrays, store_arrays
 from .subsystems.radiation import bandwidth as radiation_bandwidth
 from .subsystems.rigid_body import rigid_body_mass_matrix
 from .waves import WaveComponents
@@ -96,7 +96,7 @@ def read_hull_data(vessel: Vessel, copy: bool = True) -> tuple[xr.Dataset, str]:
         except (OSError, ValueError, KeyError, AttributeError) as err:
             raise HydroDataError(f"hydro.file: {path} is not a readable hydro file ({str(err).splitlines()[0]}): "
                                  f"rebuild it with `ses-sim hydro build {vessel.source_path or vessel.name}`") from None
-        _READ[key] = (ds, _file_sha256(Path(path)))
+        _READ[key] = (ds, _hydro_sha256(vessel))
     ds, digest = _READ[key]
     return (ds.copy(deep=True) if copy else ds), digest
 
@@ -275,10 +275,11 @@ def cached_fit(data: xr.Dataset, tolerance: float) -> np.ndarray:
     h.update(repr(sorted((k, str(v)) for k, v in data.attrs.items())).encode())
     for module in FIT_MODULES:
         h.update(_module_source(f".hydro.{module}"))
+    h.update(code_digest().encode())  # the libraries' versions (the fitting modules are hashed above)
     key = h.hexdigest()[:24]
     if key in _FITS:
         return _FITS[key].copy()
-    kept = load_arrays("fits", key)
+    kept = load_arrays("fits", key, ("system",))
     if kept is not None:
         system = kept["system"]
     else:
@@ -352,6 +353,10 @@ class HullTerms:
     def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "HullTerms":
         return cls(**{name: (str(a) if a.dtype.kind == "U" else a) for name, a in arrays.items()})
 
+    @classmethod
+    def fields(cls) -> tuple[str, ...]:
+        return tuple(cls.__dataclass_fields__)
+
 
 def hull_terms(hydro: HullHydrodynamics, vessel: Vessel, dt_s: float, memory: bool = True) -> HullTerms:
     """The hull data at the vessel's speed, checked, with the radiation memory the vessel's
@@ -379,25 +384,25 @@ def hull_terms(hydro: HullHydrodynamics, vessel: Vessel, dt_s: float, memory: bo
         hydrostatic_stiffness=hydro.matrix("hydrostatic_stiffness"), kernel=kernel, state_space=state_space)
 
 
-#: the hydro files this process has hashed: (path, mtime, size) -> SHA-256
-_HASHED: dict[tuple, str] = {}
-
-
-def _file_sha256(path: Path) -> str:
-    st = path.stat()
-    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
-    if key not in _HASHED:
-        _HASHED[key] = hashlib.sha256(path.read_bytes()).hexdigest()
-    return _HASHED[key]
+def _hydro_sha256(vessel: Vessel) -> str:
+    """:func:`ses_sim.paths.content_sha256` of the vessel's hydro file, a :class:`HydroDataError` if unreadable."""
+    path = vessel.hydro_path()
+    try:
+        return content_sha256(path)
+    except OSError as err:
+        raise HydroDataError(f"hydro.file: {path} cannot be read ({err.strerror}): rebuild it with "
+                             f"`ses-sim hydro build {vessel.source_path or vessel.name}`") from None
 
 
 def run_hull_terms(vessel: Vessel, equilibrium: Equilibrium, dt_s: float, memory: bool = True) -> HullTerms | None:
     """:func:`hull_terms` of the vessel's hydro file (None with ``hydro.enabled`` false), kept on disk.
 
-    Keyed by the file's content, the resolved vessel, the equilibrium, the step (for a
+    Keyed by the file's content, the resolved vessel (and the content of its mesh file,
+    :func:`ses_sim.hull_geometry.geometry_sha256`), the equilibrium, the step (for a
     kernel) and :func:`ses_sim.paths.code_digest`, so that a fresh process running a case
-    set up before neither reads the file nor fits; what the file is checked against
-    (:func:`load_hull_hydrodynamics`) is all in the key, so a kept entry passed the checks.
+    set up before hashes the file but neither parses it nor fits; what the file is
+    checked against (:func:`load_hull_hydrodynamics`) is all in the key, so a kept entry
+    passed the checks.
     """
     if not vessel.hydro.enabled:
         return None
@@ -405,10 +410,11 @@ def run_hull_terms(vessel: Vessel, equilibrium: Equilibrium, dt_s: float, memory
     key = None
     if path is not None and path.is_file():
         convolution = memory and vessel.hydro.radiation == "convolution"
-        h = hashlib.sha256(repr((_file_sha256(path), resolved_toml(vessel), sorted(equilibrium.unknowns.items()),
-                                 memory, dt_s if convolution else None, code_digest())).encode())
+        h = hashlib.sha256(repr((_hydro_sha256(vessel), resolved_toml(vessel), geometry_sha256(vessel),
+                                 sorted(equilibrium.unknowns.items()), memory, dt_s if convolution else None,
+                                 code_digest())).encode())
         key = h.hexdigest()[:24]
-        kept = load_arrays("hull", key)
+        kept = load_arrays("hull", key, HullTerms.fields())
         if kept is not None:
             return HullTerms.from_arrays(kept)
     terms = hull_terms(load_hull_hydrodynamics(vessel, equilibrium), vessel, dt_s, memory)
@@ -423,8 +429,8 @@ def hydro_frequency_max(vessel: Vessel) -> float | None:
     path = vessel.hydro_path()
     if not (vessel.hydro.enabled and path is not None and path.is_file()):
         return None
-    key = hashlib.sha256(repr((_file_sha256(path), code_digest())).encode()).hexdigest()[:24]
-    kept = load_arrays("hull", key)
+    key = hashlib.sha256(repr((_hydro_sha256(vessel), code_digest())).encode()).hexdigest()[:24]
+    kept = load_arrays("hull", key, ("omega_max",))
     if kept is None:
         kept = {"omega_max": np.array(float(read_hull_data(vessel, copy=False)[0].omega.max()))}
         store_arrays("hull", key, kept)

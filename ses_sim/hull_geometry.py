@@ -15,6 +15,7 @@ import numpy as np
 from .config import HullExtent, Vessel, check_hull_fits, extent_from_config
 from .errors import ConfigError
 from .hydro.geometry import SectionTable, box_table, mesh_table, sections_table, wigley_table
+from .paths import content_sha256
 
 #: formats Capytaine reads itself; every other suffix goes to meshio
 CAPYTAINE_FORMATS = {".gdf", ".pnl", ".hst", ".mar", ".nem", ".msh_nemoh", ".rad", ".tec"}
@@ -71,6 +72,15 @@ def _level_spacing(vessel: Vessel, height_m: float) -> float:
     if h.level_spacing_m is not None:
         return h.level_spacing_m
     return h.draft_m / 20.0 if h.draft_m is not None else height_m / 40.0
+
+
+def geometry_sha256(vessel: Vessel) -> str:
+    """SHA-256 of the hull geometry the vessel file only names: its mesh file's content ("" for a hull the
+    TOML describes in full), for the keys of what is made from the geometry (the equilibrium, the hull
+    coefficients kept on disk)."""
+    if vessel.hull.kind != "mesh" or vessel.mesh_path() is None or not vessel.mesh_path().is_file():
+        return ""
+    return content_sha256(vessel.mesh_path())
 
 
 def section_table(vessel: Vessel) -> SectionTable:

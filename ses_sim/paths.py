@@ -15,9 +15,10 @@ import hashlib
 import importlib
 import logging
 import os
+import tempfile
 import zipfile
 from pathlib import Path
-from typing import Mapping
+from typing import Collection, Mapping
 
 import numpy as np
 
@@ -84,12 +85,29 @@ def code_digest() -> str:
     return h.hexdigest()[:20]
 
 
-def load_arrays(folder: str, key: str) -> dict[str, np.ndarray] | None:
-    """The arrays kept under ``key`` in ``folder`` of the cache, or None (none kept, or unreadable)."""
+#: the input files this process has hashed: (path, mtime, size) -> SHA-256
+_CONTENT_HASHES: dict[tuple, str] = {}
+
+
+def content_sha256(path: Path) -> str:
+    """SHA-256 (hex) of a file's content, hashed again only when its modification time or size changes;
+    OSError if it cannot be read."""
+    st = path.stat()
+    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    if key not in _CONTENT_HASHES:
+        _CONTENT_HASHES[key] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return _CONTENT_HASHES[key]
+
+
+def load_arrays(folder: str, key: str, fields: Collection[str]) -> dict[str, np.ndarray] | None:
+    """The arrays kept under ``key`` in ``folder`` of the cache, or None: none kept, or not readable, or
+    not exactly the ``fields`` asked for (cut short, or written by other code)."""
     try:
         with np.load(cache_dir() / folder / f"{key}.npz", allow_pickle=False) as f:
+            if set(f.files) != set(fields):
+                return None
             return {name: f[name] for name in f.files}
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):  # not there, cut short, not ours
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
         return None
 
 
@@ -97,13 +115,17 @@ def store_arrays(folder: str, key: str, arrays: Mapping[str, np.ndarray]) -> Non
     """Keep ``arrays`` under ``key``: written beside the entry and renamed into place, so a reader never
     sees half of one; a cache that cannot be written costs the making in the next process, nothing else."""
     path = cache_dir() / folder / f"{key}.npz"
-    tmp = path.with_name(f"{key}.{os.getpid()}.tmp")
+    tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        with open(tmp, "wb") as f:
+        # a name of its own (threads of a worker, hosts sharing the folder): no writer cuts another's file
+        fd, name = tempfile.mkstemp(prefix=f"{key}.", suffix=".tmp", dir=path.parent)
+        tmp = Path(name)
+        with os.fdopen(fd, "wb") as f:
             np.savez(f, **arrays)
         os.replace(tmp, path)
     except OSError as err:
         LOG.warning("%s not kept in the cache (%s)", folder, err)
     finally:
-        tmp.unlink(missing_ok=True)
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)

@@ -199,9 +199,9 @@ def simulate(
     elif resolved_toml(equilibrium.model.vessel) != resolved_toml(vessel):
         raise ConfigError(f"simulate: the equilibrium given was solved for another configuration than "
                           f"{vessel.name}'s: pass equilibrium_of(vessel) or none")
+    check_sea(sea, speed, dt, _data_omega_max(vessel, hydro))  # before the setup: a bad sea costs nothing
     terms = (run_hull_terms(vessel, equilibrium, dt, options.radiation_memory) if hydro is None
              else hull_terms(hydro, vessel, dt, options.radiation_memory))
-    check_sea(sea, speed, dt, None if terms is None else float(terms.omega.max()))
     made_for = float(sea.parameters.get("duration_s", math.inf))
     if made_for < options.duration_s:
         LOG.warning("the sea was made for %g s and repeats within this %g s run: make it with these run options "
@@ -469,9 +469,14 @@ def irregular_head_sea(vessel: Vessel, spectrum: str, hs_m: float, tp_s: float, 
     ``MIN_ENERGY_SHARE`` of the spectrum's energy is refused (:class:`ConfigError`)
     unless ``accept_cut``: the run would not be the sea asked for.
     """
-    data_max = float(hydro.data.omega.max()) if hydro is not None else hydro_frequency_max(vessel)
     return cut_irregular_sea(spectrum, hs_m, tp_s, gamma, seed, options, vessel.speed_m_s,
-                             vessel.environment.g_m_s2, data_max, accept_cut)
+                             vessel.environment.g_m_s2, _data_omega_max(vessel, hydro), accept_cut)
+
+
+def _data_omega_max(vessel: Vessel, hydro: HullHydrodynamics | None) -> float | None:
+    """The highest wave frequency of the hull data a run takes [rad/s] (``hydro``'s, else the vessel's
+    file's; None without either)."""
+    return float(hydro.data.omega.max()) if hydro is not None else hydro_frequency_max(vessel)
 
 
 def cut_irregular_sea(spectrum: str, hs_m: float, tp_s: float, gamma: float, seed: int, options: RunOptions,

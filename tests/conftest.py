@@ -38,6 +38,22 @@ def faltinsen_cushion(h_b_m: float = 2.0) -> Vessel:
     return vessel_from_dict(d, source="faltinsen")
 
 
+@pytest.fixture
+def fresh_setup_cache(monkeypatch, tmp_path):
+    """The disk cache in a fresh folder (sharing only the compiled modules), and nothing solved, fitted or
+    read in this process: as a fresh process on a new machine."""
+    from ses_sim import equilibrium, hull, paths
+
+    generated = paths.cache_dir() / "generated"
+    generated.mkdir(parents=True, exist_ok=True)
+    (tmp_path / "generated").symlink_to(generated, target_is_directory=True)
+    monkeypatch.setenv("SES_SIM_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(hull, "_FITS", {})
+    monkeypatch.setattr(hull, "_READ", {})
+    monkeypatch.setattr(equilibrium, "_SOLVED", {})
+    return tmp_path
+
+
 @pytest.fixture(scope="session")
 def ses35() -> Vessel:
     return load_vessel("ses35")

@@ -330,6 +330,22 @@ def test_a_box_hull_from_an_stl_file_runs_like_the_box(tmp_path, ses35):
     assert r.returncode == 0, r.stderr
 
 
+def test_a_mesh_file_rewritten_in_place_is_a_new_equilibrium(tmp_path, fresh_setup_cache, monkeypatch):
+    """The vessel file names the mesh, it does not hold it: the equilibrium kept for it (in the process and on
+    disk) is keyed by the file's content too."""
+    from ses_sim import equilibrium
+    from ses_sim.config import load_vessel
+
+    _write_box_stl(tmp_path / "hull.stl")
+    wide = equilibrium.equilibrium_of(load_vessel(_mesh_vessel(tmp_path, "hull.stl")))
+    _write_box_stl(tmp_path / "hull.stl", beam=0.8 * B)  # the same path, a narrower hull
+    narrow = equilibrium.equilibrium_of(load_vessel(_mesh_vessel(tmp_path, "hull.stl")))
+    monkeypatch.setattr(equilibrium, "_SOLVED", {})  # and in a fresh process, from disk
+    again = equilibrium.equilibrium_of(load_vessel(_mesh_vessel(tmp_path, "hull.stl")))
+    assert narrow.heave_m < wide.heave_m - 1e-3  # it sinks deeper
+    assert again.heave_m == narrow.heave_m
+
+
 @pytest.mark.parametrize("fault, expected", [
     (dict(flip=True), "normals point into the hull"),
     (dict(drop_face=True), "the mesh is not closed"),

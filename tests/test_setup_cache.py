@@ -16,8 +16,8 @@ import sys
 import numpy as np
 import pytest
 
-from ses_sim import equilibrium, hull, paths, waves
-from ses_sim.config import load_vessel
+from ses_sim import equilibrium, hull, waves
+from ses_sim.config import load_vessel, with_value
 from ses_sim.mcap_log import read_log
 from ses_sim.run import RunOptions, irregular_head_sea, simulate
 
@@ -32,14 +32,8 @@ def _forget_this_process(monkeypatch) -> None:
 
 
 @pytest.fixture
-def empty_caches(monkeypatch, tmp_path):
-    """The disk cache in a fresh folder (sharing only the compiled modules), the process's caches empty."""
-    generated = paths.cache_dir() / "generated"
-    generated.mkdir(parents=True, exist_ok=True)
-    (tmp_path / "generated").symlink_to(generated, target_is_directory=True)
-    monkeypatch.setenv("SES_SIM_CACHE_DIR", str(tmp_path))
-    _forget_this_process(monkeypatch)
-    return tmp_path
+def empty_caches(fresh_setup_cache):
+    return fresh_setup_cache
 
 
 def _entries(root, folder: str) -> int:
@@ -135,16 +129,70 @@ def test_cache_keys_see_what_changes_the_setup(empty_caches, monkeypatch):
     assert solved == [1]
 
 
+def test_the_hull_key_sees_the_step_the_memory_the_file_and_the_code(empty_caches, monkeypatch):
+    """A kept entry is used only for what made it: the step (for a kernel), the memory on or off, the
+    hydro file's content, the code; and the fit's key sees the code too."""
+    from ses_sim.hydro.dataset import read_hydro, write_hydro
+
+    made = []
+    make = hull.hull_terms
+    monkeypatch.setattr(hull, "hull_terms", lambda *a, **k: made.append(a[2:]) or make(*a, **k))
+    vessel = load_vessel("ses35")
+    kernel = with_value(vessel, "hydro.radiation", "convolution", "test")
+    eq, eq_kernel = equilibrium.equilibrium_of(vessel), equilibrium.equilibrium_of(kernel)
+    cases = [(kernel, eq_kernel, 0.005, True), (kernel, eq_kernel, 0.005, True), (kernel, eq_kernel, 0.01, True),
+             (kernel, eq_kernel, 0.005, False), (vessel, eq, 0.005, True), (vessel, eq, 0.01, True)]
+    for v, e, dt, memory in cases:
+        hull.run_hull_terms(v, e, dt, memory)
+    # the repeat, and the state-space model at another step (no kernel: the step is not in the key), are kept
+    assert len(made) == 4 and _entries(empty_caches, "hull") == 4
+    first = hull.run_hull_terms(vessel, eq, 0.005)
+    with monkeypatch.context() as m:
+        m.setattr(hull, "code_digest", lambda: "other code")
+        hull.run_hull_terms(vessel, eq, 0.005)
+        assert len(made) == 5
+    # the hydro file rewritten in place with another excitation: made again, and different
+    copy = empty_caches / "ses35.hydro.nc"
+    data = read_hydro(vessel.hydro_path())
+    write_hydro(data, copy)
+    moved = with_value(vessel, "hydro.file", str(copy), "test")
+    eq_moved = equilibrium.equilibrium_of(moved)
+    before = hull.run_hull_terms(moved, eq_moved, 0.005)
+    data["excitation"] = data["excitation"] * 1.1
+    write_hydro(data, copy)
+    after = hull.run_hull_terms(moved, eq_moved, 0.005)
+    assert len(made) == 7
+    # heave's as scaled; pitch's speed term comes from the diffraction part, the excitation less Froude-Krylov
+    np.testing.assert_allclose(after.excitation[:, 0], 1.1 * before.excitation[:, 0], rtol=1e-12)
+    assert not np.allclose(after.excitation[:, 1], before.excitation[:, 1], rtol=1e-3)
+    # the fit: from disk in a fresh process, fitted again by other code
+    fitted = []
+    fit = hull.radiation_system_matrix
+    monkeypatch.setattr(hull, "radiation_system_matrix", lambda *a: fitted.append(1) or fit(*a))
+    data = hull.speed_corrected(hull.load_hull_hydrodynamics(vessel, eq), vessel.speed_m_s)
+    monkeypatch.setattr(hull, "_FITS", {})
+    hull.cached_fit(data, vessel.hydro.state_space_tolerance)
+    assert fitted == []
+    monkeypatch.setattr(hull, "_FITS", {})
+    monkeypatch.setattr(hull, "code_digest", lambda: "code of another day")
+    hull.cached_fit(data, vessel.hydro.state_space_tolerance)
+    assert fitted == [1]
+
+
 def test_a_damaged_cache_entry_is_made_again(empty_caches, monkeypatch):
     vessel = load_vessel("ses35")
     sea = waves.regular(0.3, 4.5)
     reference = simulate(vessel, sea, OPTIONS).traces
-    for folder in ("equilibria", "hull", "fits"):
-        for f in (empty_caches / folder).glob("*.npz"):
-            f.write_bytes(f.read_bytes()[:100])  # cut short, as by a full disk
-    _forget_this_process(monkeypatch)
-    again = simulate(vessel, sea, OPTIONS).traces
-    assert np.array_equal(again.heave.values, reference.heave.values)
+    for damage in ("cut short", "other fields"):
+        for folder in ("equilibria", "hull", "fits"):
+            for f in (empty_caches / folder).glob("*.npz"):
+                if damage == "cut short":  # as by a full disk
+                    f.write_bytes(f.read_bytes()[:100])
+                else:  # a readable entry that is not what this code wrote
+                    np.savez(f, other=np.zeros(3))
+        _forget_this_process(monkeypatch)
+        again = simulate(vessel, sea, OPTIONS).traces
+        assert np.array_equal(again.heave.values, reference.heave.values), damage
     _forget_this_process(monkeypatch)
     with monkeypatch.context() as m:
         _forbid(m)  # made again and kept whole

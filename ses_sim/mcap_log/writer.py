@@ -92,8 +92,8 @@ class LogWriter:
         :meth:`write_frames` as ``foxglove.FrameTransform`` on ``/ses/<group>``.
     compression_level : int, optional
         zstd level of the chunks. The default -3 (one of zstd's fast levels) writes a
-        3-hour run's log in 0.63 of level 1's time and 0.85 of level -1's, 4.9 % and
-        2.7 % larger (416, 425 -> 436 MB; level -5: 0.78 of -1's time, 11 % larger;
+        3-hour run's log in 0.69 of level 1's time and 0.85 of level -1's, 4.9 % and
+        2.7 % larger (416, 425 -> 436 MB; level -5 was no faster and 11 % larger;
         benchmarks/bench_long.py); level 1 compresses float64 samples about as well as
         level 3 at about twice the speed (benchmarks/bench_log.py).
 
