@@ -7,7 +7,7 @@ as the run goes). A child process is timed from its start: imports, setup
 (equilibrium, hull coefficients, state-space fit: from the disk cache, as for every
 run after the first of a case), the wave table (made chunk by chunk), integration and
 logging; its peak RSS and minor page faults are read from the OS. The child runs
-``FRESH_RUNS`` times, each a fresh process, and the fastest is reported (this shared
+``FRESH_RUNS`` times, each a fresh process, and the fastest is reported, as timeit does (this shared
 machine's neighbours slow single runs by tens of per cent). A second case in the same
 child, differing only in the sea's seed, shows what the in-process setup cache saves.
 
@@ -52,7 +52,7 @@ BASELINE = "e18273e"
 #: zstd levels of the current writer measured beside its default
 LEVELS = (1, -1, -3, -5)
 ROUNDS = 3  #: interleaved rounds of the side-by-side timings (the minimum quoted)
-FRESH_RUNS = 3  #: fresh processes timed end to end (the fastest quoted, all listed)
+FRESH_RUNS = 5  #: fresh processes timed end to end (the fastest quoted, as timeit does; all listed)
 LOG_BLOCK = 1024  #: samples per write_block call: a 2048-step chunk at 100 Hz, as the run loop writes them
 TABLE_CHUNKS = 40  #: wave-table chunks timed, spread over the run
 REPO = Path(__file__).resolve().parents[1]
@@ -64,7 +64,7 @@ from ses_sim import load_vessel
 from ses_sim.config import with_value
 from ses_sim.run import RunOptions, irregular_head_sea, simulate
 t_import = time.perf_counter() - t0
-duration, out_dir = float(sys.argv[1]), sys.argv[2]
+duration, out_dir, tag = float(sys.argv[1]), sys.argv[2], sys.argv[3]
 # the linear hull model's keel leaves the water at t = 1610 s in this sea, which stops a
 # run by default; the benchmark measures the cost of the whole record
 vessel = with_value(load_vessel("ses35"), "hull.keel_emergence", "report", "bench")
@@ -74,13 +74,16 @@ for seed in (1, 2):
     t1 = time.perf_counter()
     sea = irregular_head_sea(vessel, "jonswap", 0.5, 6.0, seed=seed, options=options)
     t_sea = time.perf_counter() - t1
-    r = simulate(vessel, sea, options, log_path=f"{out_dir}/case{seed}.mcap")
+    r = simulate(vessel, sea, options, log_path=f"{out_dir}/case{seed}-{tag}.mcap")
     assert r.status == "completed", r.message
     phases.append({"sea_s": t_sea, **{k + "_s": v for k, v in r.timings.items()},
                    "total_s": time.perf_counter() - t1})
+    if seed == 1:  # the process's CPU time (user and system) up to the end of the first case
+        first = resource.getrusage(resource.RUSAGE_SELF)
+        cpu_first = first.ru_utime + first.ru_stime
 usage = resource.getrusage(resource.RUSAGE_SELF)
 print(json.dumps({"import_s": t_import, "cases": phases,
-                  "end_to_end_first_s": time.perf_counter() - t0 - phases[1]["total_s"],
+                  "end_to_end_first_s": time.perf_counter() - t0 - phases[1]["total_s"], "cpu_first_s": cpu_first,
                   "peak_rss_mb": usage.ru_maxrss / 1024.0, "minor_page_faults": usage.ru_minflt,
                   "imported": sorted(m for m in ("xarray", "pandas", "dask") if m in sys.modules)}))
 """
@@ -90,16 +93,20 @@ def run(duration_s: float, baseline: str) -> dict:
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     with tempfile.TemporaryDirectory() as tmp:
         # warm the compile cache and the fit cache first: a run after the first on a machine
-        subprocess.run([sys.executable, "-c", CHILD, "20", tmp], check=True, env=env, capture_output=True)
-        runs = []
-        for _ in range(FRESH_RUNS):
+        subprocess.run([sys.executable, "-c", CHILD, "20", tmp, "warm"], check=True, env=env, capture_output=True)
+
+        def fresh(tag: str) -> dict:
             t0 = time.perf_counter()
-            p = subprocess.run([sys.executable, "-c", CHILD, str(duration_s), tmp], check=True, env=env,
+            p = subprocess.run([sys.executable, "-c", CHILD, str(duration_s), tmp, tag], check=True, env=env,
                                capture_output=True, text=True)
-            runs.append({**json.loads(p.stdout.strip().splitlines()[-1]), "process_wall_s": time.perf_counter() - t0})
+            return {**json.loads(p.stdout.strip().splitlines()[-1]), "process_wall_s": time.perf_counter() - t0}
+
+        # each run writes new files (as a first run of a case does), then one writes over the first's
+        runs = [fresh(str(i)) for i in range(FRESH_RUNS)]
         child = min(runs, key=lambda c: c["end_to_end_first_s"])
         child["all_end_to_end_s"] = [c["end_to_end_first_s"] for c in runs]
-        ab = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--side-by-side", f"{tmp}/case1.mcap",
+        child["over_an_old_log"] = fresh("0")
+        ab = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--side-by-side", f"{tmp}/case1-0.mcap",
                              "--baseline", baseline, "--duration", str(duration_s)], env=env, capture_output=True,
                             text=True)
         if ab.returncode != 0:
@@ -268,12 +275,22 @@ def side_by_side(log_path: str, baseline: str, duration_s: float) -> dict:
     return out
 
 
-def render(r: dict) -> str:
-    first, second = r["cases"]
-    rows = [("imports", r["import_s"]), ("sea components", first["sea_s"]), ("setup", first["setup_s"]),
+def phases(r: dict) -> list[tuple[str, float]]:
+    first = r["cases"][0]
+    return [("imports", r["import_s"]), ("sea components", first["sea_s"]), ("setup", first["setup_s"]),
             ("wave table (in chunks)", first["waves_s"]), ("integration", first["integration_s"]),
             ("logging (MCAP, 100 Hz)", first["logging_s"])]
-    other = r["end_to_end_first_s"] - sum(v for _, v in rows)
+
+
+def other_of(r: dict) -> float:
+    """End to end less the phases: the summary, closing the log."""
+    return r["end_to_end_first_s"] - sum(v for _, v in phases(r))
+
+
+def render(r: dict) -> str:
+    first, second = r["cases"]
+    rows = phases(r)
+    other = other_of(r)
     met = {"end_to_end_s": r["end_to_end_first_s"], "peak_rss_mb": r["peak_rss_mb"],
            "cached_setup_s": second["setup_s"]}
     lines = [
@@ -283,14 +300,21 @@ def render(r: dict) -> str:
         "radiation, MCAP log at 100 Hz, traces not kept (as `ses-sim run`). One child process, one thread, "
         "compile and setup caches warm (the equilibrium, the hull coefficients and the fit from disk, as for "
         f"any run after a case's first). The fastest of {len(r['all_end_to_end_s'])} fresh processes "
-        f"(end to end {', '.join(f'{v:.2f}' for v in r['all_end_to_end_s'])} s): absolute times on this shared "
-        "2-core machine are noise within tens of per cent.",
+        f"(end to end {', '.join(f'{v:.2f}' for v in r['all_end_to_end_s'])} s; as timeit, the fastest is the "
+        "cost, the others what the machine's neighbours added): absolute times on this shared 2-core machine "
+        f"are noise within tens of per cent. The fastest process's CPU time (user and system, from its "
+        f"start) to the end of the case: {r['cpu_first_s']:.2f} s.",
         "",
         "| phase | wall [s] |",
         "|---|---|",
         *[f"| {name} | {value:.2f} |" for name, value in rows],
         f"| other (summary, closing the log) | {other:.2f} |",
         f"| **end to end** | **{r['end_to_end_first_s']:.2f}** |",
+        "",
+        f"A run writing over the logs of an earlier one (as `ses-sim run` again with the same `--out`): "
+        f"{r['over_an_old_log']['end_to_end_first_s']:.2f} s end to end, of it "
+        f"{other_of(r['over_an_old_log']):.2f} s in the phase that closes the log (against {other:.2f} s): "
+        "the file system frees the old file, just written, as the new one replaces it.",
         "",
         f"Peak RSS of the process: {r['peak_rss_mb']:.0f} MB (both cases); minor page faults "
         f"{r['minor_page_faults']:,}; imported of xarray, pandas and dask: "
