@@ -5,9 +5,10 @@ its message indexes) as they fill; :meth:`LogWriter.close` writes the summary an
 footer, :meth:`LogWriter.abort` leaves an older log at the path untouched.
 
 A writer builds its records, and gathers its chunk, in buffers of its own that it
-reuses, and hands the compressed chunk to the file in pieces of ``_PIECE`` bytes:
-fresh buffers of a megabyte for every chunk come from the OS page by page, and in a
-3-hour run at 100 Hz their page faults took a third of the logging time.
+reuses, and writes mcap's Chunk record head and the compressed data apart (no copy
+of the data into the record): fresh buffers of a megabyte for every chunk come from
+the OS page by page, and in a 3-hour run at 100 Hz their page faults took a third of
+the logging time.
 """
 
 from __future__ import annotations
@@ -64,9 +65,8 @@ def _check_str_dict(name: str, data: dict[str, str]) -> None:
 
 #: writers opened in this process: each one's partial file has its own name
 _WRITERS = itertools.count()
-#: bytes of each piece of compressed chunk handed to the file: below the allocator's threshold for
-#: memory of its own from the OS, so that the pieces reuse memory already in the process
-_PIECE = 1 << 16
+#: room in the chunk buffer beyond the chunk size: a chunk ends with the record that reaches the size
+_CHUNK_SLACK = 1 << 16
 
 
 class LogWriter:
@@ -92,10 +92,10 @@ class LogWriter:
         :meth:`write_frames` as ``foxglove.FrameTransform`` on ``/ses/<group>``.
     compression_level : int, optional
         zstd level of the chunks. The default -3 (one of zstd's fast levels) writes a
-        3-hour run's log in 0.69 of level 1's time and 0.85 of level -1's, 4.9 % and
-        2.7 % larger (416, 425 -> 436 MB; level -5 was no faster and 11 % larger;
-        benchmarks/bench_long.py); level 1 compresses float64 samples about as well as
-        level 3 at about twice the speed (benchmarks/bench_log.py).
+        3-hour run's log in about 0.7 of level 1's time and 0.85 of level -1's, 4.9 % and
+        2.7 % larger (416, 425 -> 436 MB); level -5 is a few per cent faster still and
+        8 % larger again (472 MB; benchmarks/bench_long.py); level 1 compresses float64
+        samples about as well as level 3 at about twice the speed (benchmarks/bench_log.py).
 
     Notes
     -----
@@ -183,7 +183,7 @@ class LogWriter:
         self._t_min: int | None = None
         self._t_max = 0
         # the pending chunk's records, and the scratch a block's records are built in (both reused)
-        self._buffer = np.empty(chunk_size + _PIECE, dtype=np.uint8)
+        self._buffer = np.empty(chunk_size + _CHUNK_SLACK, dtype=np.uint8)
         self._scratch = np.empty(0, dtype=np.uint8)
         self._reset_chunk()
 
@@ -386,9 +386,8 @@ class LogWriter:
         times = [t for parts in self._index.values() for t, _ in parts]
         t_start = int(min(t.min() for t in times))
         t_end = int(max(t.max() for t in times))
-        chunker = self._compressor.chunker(size=self._size, chunk_size=_PIECE)
-        pieces = [*chunker.compress(data), *chunker.finish()]
-        compressed_size = sum(len(p) for p in pieces)
+        compressed = self._compressor.compress(data)
+        compressed_size = len(compressed)
         chunk_start = self._file.tell()
         # mcap's own Chunk record without its data, then the data's two lengths (the record's,
         # after the opcode, and the data's own prefix, its last 8 bytes) set to the compressed size
@@ -405,7 +404,7 @@ class LogWriter:
         struct.pack_into("<Q", head, 1, len(head) - 9 + compressed_size)
         struct.pack_into("<Q", head, len(head) - 8, compressed_size)
         self._file.write(head)
-        self._file.writelines(pieces)
+        self._file.write(compressed)
         chunk_length = len(head) + compressed_size
         index_start = self._file.tell()
         index_offsets: dict[int, int] = {}
