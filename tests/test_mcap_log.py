@@ -686,3 +686,25 @@ def test_a_log_whose_rename_fails_stays_under_its_partial_name(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         assert read_log(partial).sizes["time"] > 0
+
+
+def test_a_chunk_s_records_are_taken_in_runs_of_one_channel_and_length():
+    """The reader's record walk: consecutive messages of one channel and length form one run, a new
+    channel or length (the pose messages' timestamp varints) starts another, and a record that
+    overruns the chunk is corruption."""
+    from mcap.exceptions import McapError
+
+    from ses_sim.mcap_log.reader import _split_chunk
+
+    def message(channel: int, length: int, fill: int) -> bytes:
+        return struct.pack("<BQH", 5, length, channel) + bytes([fill]) * (length - 2)
+
+    records = [message(1, 20, 1), message(1, 20, 2), message(2, 20, 3), message(1, 30, 4), message(1, 30, 5),
+               message(1, 20, 6)]
+    runs: dict = {}
+    _split_chunk(memoryview(b"".join(records)), {}, {}, runs)
+    assert {k: [(n, bytes(b)) for n, b in v] for k, v in runs.items()} == {
+        1: [(20, records[0] + records[1]), (30, records[3] + records[4]), (20, records[5])],
+        2: [(20, records[2])]}
+    with pytest.raises(McapError, match="overruns"):
+        _split_chunk(memoryview(b"".join(records) + struct.pack("<BQ", 5, 1000) + b"xx"), {}, {}, {})

@@ -14,6 +14,7 @@ import warnings
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
@@ -46,7 +47,7 @@ class LogFileError(SesSimError, ValueError):
 # Samples per block of the transposing copy in the reader.
 _TRANSPOSE_ROWS = 4096
 # The first fields of every Message record, to find runs of them with numpy.
-_MSG_START = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel_id", "<u2")])
+_MESSAGE = int(Opcode.MESSAGE)
 
 
 def read_log(
@@ -192,39 +193,82 @@ def _split_chunk(
 ) -> None:
     """Sort the records of a chunk: runs of equal-size messages go to ``runs``.
 
-    ``runs[channel_id]`` gets ``(record length, bytes of the run)``. A run is found
-    with numpy by checking, at a stride of one record, that the records that follow
-    are messages of the same channel and length; each prefix record that passes
-    fixes the start of the next, so the run is exact.
+    ``runs[channel_id]`` gets ``(record length, bytes of the run)``; the runs are found
+    by :func:`_record_runs` (the pose messages alone make about ten a block: their
+    timestamp varints change size at every whole second).
     """
-    pos, end = 0, len(data)
-    while pos + 9 <= end:
-        opcode, length = struct.unpack_from("<BQ", data, pos)
-        stop = pos + 9 + length
-        if stop > end:
-            raise McapError("record overruns its chunk")
-        if opcode == Opcode.MESSAGE:
-            step = 9 + length
-            first = np.ndarray((), _MSG_START, buffer=data, offset=pos)
-            n_max = (end - pos) // step
-            heads = np.ndarray(
-                (n_max,), _MSG_START, buffer=data, offset=pos, strides=(step,)
-            )
-            same = (
-                (heads["opcode"] == Opcode.MESSAGE)
-                & (heads["length"] == length)
-                & (heads["channel_id"] == first["channel_id"])
-            )
-            n_run = n_max if same.all() else int(np.argmin(same))
-            stop = pos + n_run * step
-            runs.setdefault(int(first["channel_id"]), []).append((length, data[pos:stop]))
+    starts, stops, opcodes, channel_ids, lengths = _record_runs(np.frombuffer(data, dtype=np.uint8))
+    if starts.size and stops[-1] < 0:
+        raise McapError("record overruns its chunk")
+    for start, stop, opcode, channel_id, length in zip(starts.tolist(), stops.tolist(), opcodes.tolist(),
+                                                       channel_ids.tolist(), lengths.tolist()):
+        if opcode == _MESSAGE:
+            runs.setdefault(channel_id, []).append((length, data[start:stop]))
         elif opcode == Opcode.SCHEMA:
-            schema = _parse(data[pos + 9 : stop], Schema)
+            schema = _parse(data[start + 9 : stop], Schema)
             schemas[schema.id] = schema
         elif opcode == Opcode.CHANNEL:
-            channel = _parse(data[pos + 9 : stop], Channel)
+            channel = _parse(data[start + 9 : stop], Channel)
             channels[channel.id] = channel
+
+
+def _record_runs(data: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The records of a chunk's bytes, consecutive messages of one channel and length taken together.
+
+    Returns the start and stop offsets, opcode, channel id (messages; 0 otherwise) and
+    record length (after the opcode and length fields) of each run; a record that
+    overruns the data ends the list with stop -1.
+    """
+    out = np.empty((_walk_records(data, np.empty((0, 5), dtype=np.int64)), 5), dtype=np.int64)
+    _walk_records(data, out)
+    return out[:, 0], out[:, 1], out[:, 2], out[:, 3], out[:, 4]
+
+
+@numba.njit(cache=True)
+def _walk_records(data: np.ndarray, out: np.ndarray) -> int:
+    """Count the runs of :func:`_record_runs` and, if ``out`` has room, write them there (two passes,
+    count then fill: a chunk's few thousand record heads are read twice, in microseconds)."""
+    fill = out.shape[0] > 0
+    n_runs = 0
+    pos = 0
+    end = data.size
+    while pos + 9 <= end:
+        opcode = np.int64(data[pos])
+        length = np.int64(0)
+        for k in range(8):
+            length |= np.int64(data[pos + 1 + k]) << (8 * k)
+        stop = pos + 9 + length
+        if length < 0 or stop > end:
+            if fill:
+                out[n_runs, 0] = pos
+                out[n_runs, 1] = -1
+                out[n_runs, 2] = opcode
+                out[n_runs, 3] = 0
+                out[n_runs, 4] = length
+            return n_runs + 1
+        channel_id = np.int64(0)
+        if opcode == _MESSAGE and length >= 2:
+            channel_id = np.int64(data[pos + 9]) | (np.int64(data[pos + 10]) << 8)
+            # the messages that follow with the same head (opcode, length, channel) join the run
+            while stop + 9 + length <= end and data[stop] == data[pos] and data[stop + 9] == data[pos + 9] \
+                    and data[stop + 10] == data[pos + 10]:
+                same = True
+                for k in range(8):
+                    if data[stop + 1 + k] != data[pos + 1 + k]:
+                        same = False
+                        break
+                if not same:
+                    break
+                stop += 9 + length
+        if fill:
+            out[n_runs, 0] = pos
+            out[n_runs, 1] = stop
+            out[n_runs, 2] = opcode
+            out[n_runs, 3] = channel_id
+            out[n_runs, 4] = length
+        n_runs += 1
         pos = stop
+    return n_runs
 
 
 def _decode_arrays(path: str, channel: Channel, channel_runs: list) -> tuple:
