@@ -239,7 +239,7 @@ def simulate(
             channels=layout.channels,
             panel_titles=layout.panel_titles,
             log_rate_hz=options.log_rate_hz,
-            metadata=run_metadata(vessel, sea, options, equilibrium, terms),
+            metadata=run_metadata(vessel, sea, options, equilibrium, terms, kernel_half, radiation_ss),
         )
     status = STATUS_OK
     n_done = 0
@@ -348,7 +348,8 @@ def wave_chunk(key: bytes | None, sea: WaveComponents, speed_m_s: float, dt_s: f
 
 
 def run_metadata(vessel: Vessel, sea: WaveComponents, options: RunOptions, equilibrium: Equilibrium,
-                 hull: HullTerms | None) -> dict[str, dict[str, str]]:
+                 hull: HullTerms | None, kernel_half: np.ndarray,
+                 radiation_ss: np.ndarray) -> dict[str, dict[str, str]]:
     """The MCAP metadata records of a run: everything needed to repeat it (:func:`case_from_log`).
 
     ``vessel.toml`` is the vessel as it ran, after every override; ``vessel.source_toml``
@@ -368,8 +369,8 @@ def run_metadata(vessel: Vessel, sea: WaveComponents, options: RunOptions, equil
             "source": "" if hull is None else hull.source,
             "sha256": "" if hull is None else hull.sha256,
             "radiation": vessel.hydro.radiation if options.radiation_memory else "off",
-            "state_space_states": str(0 if hull is None else hull.state_space.shape[0] - equilibrium.model.layout.n_dof),
-            "kernel_lags": str(1 if hull is None else hull.kernel.shape[0]),
+            "state_space_states": str(radiation_ss.shape[0] - equilibrium.model.layout.n_dof),
+            "kernel_lags": str(kernel_half.shape[0]),
         },
     }
 
