@@ -160,8 +160,13 @@ def check_hydro_matches(ds: xr.Dataset, vessel: Vessel, equilibrium: Equilibrium
 def excitation_at(data: xr.Dataset, omega: np.ndarray, dofs: Sequence[str] = DOFS) -> np.ndarray:
     """Excitation per unit amplitude at wave frequencies ``omega``, shape (n, len(dofs)), complex
     (:func:`interpolate_excitation` of the data's)."""
+    return interpolate_excitation(*_excitation_table(data, dofs), omega)
+
+
+def _excitation_table(data: xr.Dataset, dofs: Sequence[str] = DOFS) -> tuple[np.ndarray, np.ndarray]:
+    """The data's wave frequencies [rad/s] and excitation at them, (n_omega, len(dofs)) complex."""
     exc = data["excitation"].sel(influenced_dof=list(dofs)).transpose("omega", "influenced_dof")
-    return interpolate_excitation(exc["omega"].values, exc.values, omega)
+    return exc["omega"].values.astype(float), exc.values.astype(complex)
 
 
 def interpolate_excitation(omega_data: np.ndarray, excitation: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -321,7 +326,7 @@ class HullTerms:
     """The hull's coefficients at the craft's speed as a run takes them (:func:`hull_terms`).
 
     Arrays only, so that a run set up from the cache (:func:`run_hull_terms`) does not
-    open the hydro file.
+    parse the hydro file.
 
     Attributes
     ----------
@@ -375,10 +380,9 @@ def hull_terms(hydro: HullHydrodynamics, vessel: Vessel, dt_s: float, memory: bo
         kernel = kernel_at_half_steps(hydro, dt_s, vessel.speed_m_s)
     elif memory:
         state_space = cached_fit(data, vessel.hydro.state_space_tolerance)
-    exc = data["excitation"].sel(influenced_dof=list(DOFS)).transpose("omega", "influenced_dof")
+    omega, excitation = _excitation_table(data)
     return HullTerms(
-        source=hydro.source, sha256=hydro.sha256, omega=exc["omega"].values.astype(float),
-        excitation=exc.values.astype(complex), added_mass_inf=a_inf,
+        source=hydro.source, sha256=hydro.sha256, omega=omega, excitation=excitation, added_mass_inf=a_inf,
         damping_inf=_pairs(data["damping_inf"]) if "damping_inf" in data else zeros,
         stiffness_inf=_pairs(data["stiffness_inf"]) if "stiffness_inf" in data else zeros,
         hydrostatic_stiffness=hydro.matrix("hydrostatic_stiffness"), kernel=kernel, state_space=state_space)
