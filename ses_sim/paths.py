@@ -121,6 +121,7 @@ def store_arrays(folder: str, key: str, arrays: Mapping[str, np.ndarray]) -> Non
         # a name of its own (threads of a worker, hosts sharing the folder): no writer cuts another's file
         fd, name = tempfile.mkstemp(prefix=f"{key}.", suffix=".tmp", dir=path.parent)
         tmp = Path(name)
+        os.fchmod(fd, 0o644)  # as a file opened for writing would be (mkstemp's are private)
         with os.fdopen(fd, "wb") as f:
             np.savez(f, **arrays)
         os.replace(tmp, path)
