@@ -91,11 +91,12 @@ class LogWriter:
         Frame groups: group name -> (parent frame id, child frame id), written with
         :meth:`write_frames` as ``foxglove.FrameTransform`` on ``/ses/<group>``.
     compression_level : int, optional
-        zstd level of the chunks. The default -3 (one of zstd's fast levels) writes a
-        3-hour run's log in about 0.7 of level 1's time and 0.85 of level -1's, 4.9 % and
-        2.7 % larger (416, 425 -> 436 MB); level -5 is a few per cent faster still and
-        8 % larger again (472 MB; benchmarks/bench_long.py); level 1 compresses float64
-        samples about as well as level 3 at about twice the speed (benchmarks/bench_log.py).
+        zstd level of the chunks. The default -3 (one of zstd's fast levels) rewrote a
+        3-hour run's log in 0.85 of level -1's time in two of three runs of
+        benchmarks/bench_long.py (1.10 in the third: that rewrite is noisy), 4.9 % and
+        2.7 % larger than levels 1 and -1 (416, 425 -> 436 MB); level -5 is 8 % larger
+        again (472 MB); level 1 compresses float64 samples about as well as level 3 at
+        about twice the speed (benchmarks/bench_log.py).
 
     Notes
     -----
